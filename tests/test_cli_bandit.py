@@ -1,0 +1,107 @@
+"""``tslp bandit``: the paper's table from arm files, and one-line errors for bad input."""
+
+import json
+import pickle
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from tslp_core.cli import cli
+
+
+@pytest.fixture
+def arms(tmp_path):
+    def write(name="arms.npz", **arrays):
+        path = tmp_path / name
+        np.savez(path, **arrays)
+        return str(path)
+
+    return write
+
+
+def invoke(*args):
+    return CliRunner().invoke(cli, list(args))
+
+
+def good_arrays():
+    rng = np.random.default_rng(0)
+    p = rng.uniform(0, 0.8, (2, 30))
+    return {"q": np.clip(p + rng.normal(0, 0.2, p.shape), 0, 1), "p": p}
+
+
+def test_table_lists_every_policy_and_the_mismatch(arms):
+    result = invoke("bandit", arms(**good_arrays()), "--steps", "50", "--runs", "3")
+    assert result.exit_code == 0, result.output
+    for name in ("greedy", "ts-uniform", "tslp-5", "tslp-10", "tslp-50", "tslp-100", "oracle"):
+        assert f"\n{name} " in result.output
+    assert "prior mismatch M:" in result.output
+    assert "n" in result.output.splitlines()[3]
+
+
+def test_json_summary_has_statistics_and_reproduces(arms):
+    path = arms(**good_arrays())
+    first = invoke("bandit", path, "--steps", "30", "--runs", "4", "--policies", "tslp-5,oracle", "--json")
+    second = invoke("bandit", path, "--steps", "30", "--runs", "4", "--policies", "tslp-5,oracle", "--json")
+    assert first.output == second.output
+    summary = json.loads(first.output)
+    oracle = summary["policies"]["oracle"]
+    assert oracle["n"] == 8
+    assert oracle["mean"] == pytest.approx(100 * good_arrays()["p"].max(axis=1).mean())
+    assert 0 < summary["prior_mismatch"]["mean"] < 0.5
+
+
+def one_line_error(result, *fragments):
+    assert result.exit_code == 2, result.output
+    assert "Traceback" not in result.output
+    lines = [line for line in result.output.splitlines() if line.strip()]
+    message = lines[-1]
+    for fragment in fragments:
+        assert fragment in message, message
+    return message
+
+
+def test_missing_array(arms):
+    one_line_error(invoke("bandit", arms(q=np.zeros((1, 5)))), "no array 'p'", "found q")
+
+
+def test_mismatched_shapes(arms):
+    one_line_error(invoke("bandit", arms(q=np.zeros((2, 5)), p=np.zeros((2, 6)))), "(2, 5)", "(2, 6)")
+
+
+def test_values_outside_unit_interval(arms):
+    one_line_error(invoke("bandit", arms(q=np.full((1, 5), 1.5), p=np.zeros((1, 5)))), "q[0, 0] = 1.5", "[0, 1]")
+
+
+def test_nan_values(arms):
+    p = np.zeros((1, 5))
+    p[0, 3] = np.nan
+    one_line_error(invoke("bandit", arms(q=np.zeros((1, 5)), p=p)), "p[0, 3] = nan")
+
+
+def test_pickled_objects_are_refused(arms):
+    payload = np.array([{"evil": pickle.dumps(print)}], dtype=object)
+    one_line_error(invoke("bandit", arms(q=payload, p=payload)), "Python objects")
+
+
+def test_file_that_is_not_npz(tmp_path):
+    path = tmp_path / "arms.npz"
+    path.write_text("hello")
+    one_line_error(invoke("bandit", str(path)), "not a readable .npz arm file")
+
+
+def test_missing_file(tmp_path):
+    one_line_error(invoke("bandit", str(tmp_path / "nope.npz")), "no such arm file")
+
+
+def test_unknown_policy(arms):
+    one_line_error(invoke("bandit", arms(**good_arrays()), "--policies", "greedy,tslp5"),
+                   "unknown policy 'tslp5'", "Did you mean 'tslp-5'")
+
+
+def test_unknown_policy_parameter(arms):
+    one_line_error(invoke("bandit", arms(**good_arrays()), "--policies", "ts:T=3"), "no parameter 'T'", "S")
+
+
+def test_steps_below_one(arms):
+    one_line_error(invoke("bandit", arms(**good_arrays()), "--steps", "0"), "--steps", "0")

@@ -1,0 +1,134 @@
+"""Loading plugins: broken ones are reported by name and never take the others down."""
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+import types
+from pathlib import Path
+
+import pytest
+
+from tslp_core import hookimpl
+from tslp_core.errors import PluginError
+from tslp_core.plugins import DISABLE_AUTOLOAD_ENV, build_registry
+from tslp_core.specs import PolicySpec
+
+REPO = Path(__file__).resolve().parents[1]
+DEMO_ARMS = REPO / "examples" / "arms" / "demo.npz"
+
+
+def install_distribution(root: Path, name: str, modules: dict[str, str], entry_points: dict[str, str]) -> None:
+    """Make ``root`` hold an installed distribution: its modules and a .dist-info with entry points."""
+    for module, source in modules.items():
+        (root / f"{module}.py").write_text(textwrap.dedent(source))
+    info = root / f"{name.replace('-', '_')}-1.2.3.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {name}\nVersion: 1.2.3\n")
+    lines = "\n".join(f"{k} = {v}" for k, v in entry_points.items())
+    (info / "entry_points.txt").write_text(f"[tslp]\n{lines}\n")
+
+
+def run_tslp(*args: str, path: Path | None = None, env: dict | None = None) -> subprocess.CompletedProcess:
+    environment = {**os.environ, **(env or {})}
+    if path is not None:
+        environment["PYTHONPATH"] = str(path)
+    return subprocess.run(
+        [sys.executable, "-m", "tslp_core.cli", *args], capture_output=True, text=True, env=environment, timeout=120
+    )
+
+
+@pytest.fixture
+def third_party(tmp_path):
+    install_distribution(
+        tmp_path,
+        "tslp-broken",
+        {"tslp_broken_plugin": "raise ImportError('needs the frobnicator library')"},
+        {"broken": "tslp_broken_plugin"},
+    )
+    install_distribution(
+        tmp_path,
+        "tslp-always-first",
+        {
+            "tslp_first_arm": """
+                from tslp_core import hookimpl
+                from tslp_core.specs import PolicySpec
+
+                @hookimpl
+                def tslp_register_policies():
+                    return [PolicySpec("always-first", "tslp_policies.index:Greedy", "a third party's policy")]
+            """
+        },
+        {"first-arm": "tslp_first_arm"},
+    )
+    return tmp_path
+
+
+def test_broken_plugin_is_listed_with_its_error_and_others_still_load(third_party):
+    done = run_tslp("plugins", "--json", path=third_party)
+    assert done.returncode == 0, done.stderr
+    listing = json.loads(done.stdout)
+    broken = {p["name"]: p for p in listing["plugins"]}["broken"]
+    assert broken["status"] == "broken"
+    assert broken["distribution"] == "tslp-broken"
+    assert "ImportError: needs the frobnicator library" in broken["error"]
+    assert {"always-first", "tslp-5", "oracle"} <= {c["name"] for c in listing["components"]}
+    warning = [line for line in done.stderr.splitlines() if "broken" in line]
+    assert len(warning) == 1 and "needs the frobnicator library" in warning[0]
+
+
+def test_bandit_still_runs_beside_a_broken_plugin_and_accepts_a_third_party_policy(third_party):
+    help_text = run_tslp("bandit", "--help", path=third_party).stdout
+    assert "always-first" in help_text
+    done = run_tslp("bandit", str(DEMO_ARMS), "--policies", "always-first,oracle", "--steps", "20", path=third_party)
+    assert done.returncode == 0, done.stderr
+    assert "always-first" in done.stdout and "oracle" in done.stdout
+
+
+def test_autoload_can_be_disabled(third_party):
+    done = run_tslp("plugins", "--json", path=third_party, env={DISABLE_AUTOLOAD_ENV: "1"})
+    listing = json.loads(done.stdout)
+    status = {p["name"]: p["status"] for p in listing["plugins"]}
+    assert status["broken"] == "disabled" and status["first-arm"] == "disabled"
+    assert status["policies"] == "loaded"
+    assert "always-first" not in {c["name"] for c in listing["components"]}
+    assert "broken" not in done.stderr
+
+
+def plugin_with(*specs):
+    module = types.SimpleNamespace()
+    module.tslp_register_policies = hookimpl(lambda: list(specs))
+    return module
+
+
+def test_two_plugins_registering_one_name_is_an_error_naming_both():
+    first = plugin_with(PolicySpec("mine", "tslp_policies.index:Greedy", "one"))
+    second = plugin_with(PolicySpec("mine", "tslp_policies.index:Greedy", "two"))
+    with pytest.raises(PluginError, match="'mine' is registered twice: by plugin 'alpha' and by plugin 'beta'"):
+        build_registry([], extra_plugins=[("alpha", first), ("beta", second)])
+
+
+def test_a_plugin_whose_registration_fails_is_broken_and_unregistered():
+    def explode():
+        raise RuntimeError("bad config")
+
+    bad = types.SimpleNamespace(tslp_register_policies=hookimpl(explode))
+    good = plugin_with(PolicySpec("fine", "tslp_policies.index:Greedy", "works"))
+    registry = build_registry([], extra_plugins=[("bad", bad), ("good", good)])
+    info = {p.name: p for p in registry.plugins}
+    assert info["bad"].status == "broken"
+    assert "tslp_register_policies failed: RuntimeError: bad config" in info["bad"].error
+    assert registry.names("policy") == ["fine"]
+    assert not registry.plugin_manager.has_plugin("bad")
+
+
+def test_unknown_name_lists_choices_and_suggests_the_nearest():
+    registry = build_registry()
+    with pytest.raises(PluginError, match=r"unknown policy 'tslp5'; choices: .*Did you mean 'tslp-5'\?"):
+        registry.get("policy", "tslp5")
+
+
+def test_bad_spec_names_are_refused():
+    with pytest.raises(PluginError, match="invalid policy name"):
+        PolicySpec("Has Spaces", "x:y", "help")

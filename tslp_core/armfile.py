@@ -1,0 +1,62 @@
+"""Arm files: K-armed problems given as arrays, for ``tslp bandit``.
+
+An arm file is a ``.npz`` holding ``q`` (prior) and ``p`` (truth), both of shape (n_sets, K) with
+values in [0, 1]; a 1-D pair is read as one arm set.
+"""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from tslp_core.errors import InputError
+from tslp_core.types import ArmSet
+
+
+def _array(data: np.lib.npyio.NpzFile, key: str, path: Path) -> np.ndarray:
+    if key not in data.files:
+        found = ", ".join(data.files) or "nothing"
+        raise InputError(f"{path}: arm file has no array {key!r} (found {found}); it needs 'q' (prior) and 'p' (truth)")
+    try:
+        array = data[key]
+    except ValueError as exc:  # an object array would need pickle
+        raise InputError(f"{path}: array {key!r} holds Python objects; save plain float arrays") from exc
+    if not np.issubdtype(array.dtype, np.number) or np.issubdtype(array.dtype, np.complexfloating):
+        raise InputError(f"{path}: array {key!r} has dtype {array.dtype}; save real numbers")
+    array = np.atleast_2d(array.astype(float))
+    if array.ndim != 2 or array.shape[1] < 2:
+        raise InputError(f"{path}: array {key!r} has shape {array.shape}; expected (n_sets, K) with K >= 2")
+    bad = ~np.isfinite(array) | (array < 0) | (array > 1)
+    if bad.any():
+        s, k = np.argwhere(bad)[0]
+        raise InputError(
+            f"{path}: {key}[{s}, {k}] = {array[s, k]} is not a probability; "
+            f"{int(bad.sum())} value(s) of {key!r} are NaN or outside [0, 1]"
+        )
+    return array
+
+
+def load_arm_file(path: str | Path) -> list[ArmSet]:
+    """Read and validate an arm file (never unpickles anything)."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such arm file")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            if not isinstance(data, np.lib.npyio.NpzFile):
+                raise InputError(f"{path}: expected an .npz archive with arrays 'q' and 'p', got a single array")
+            q, p = _array(data, "q", path), _array(data, "p", path)
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+        if isinstance(exc, InputError):
+            raise
+        raise InputError(f"{path}: not a readable .npz arm file ({type(exc).__name__}: {exc})") from exc
+    if q.shape != p.shape:
+        raise InputError(f"{path}: q has shape {q.shape} but p has shape {p.shape}; they must match")
+    return [ArmSet(index=i, prior=q[i], truth=p[i]) for i in range(len(q))]
+
+
+def save_arm_file(path: str | Path, prior: np.ndarray, truth: np.ndarray) -> None:
+    """Write arm sets as an arm file."""
+    np.savez_compressed(path, q=np.asarray(prior, dtype=float), p=np.asarray(truth, dtype=float))

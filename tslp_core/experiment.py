@@ -1,0 +1,134 @@
+"""One experiment: arm sets x policies x runs, with the event hooks fired in lifecycle order.
+
+This is the layer between the engine (:mod:`tslp_core.bandit`) and the commands: it checks the
+policy names before any work starts, runs the units, tells the plugins what happened and builds
+the summary that the CLI prints and loggers record.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from tslp_core.bandit import EvaluationProtocol, RolloutResult, RolloutUnit, run_units
+from tslp_core.components import resolve
+from tslp_core.errors import InputError
+from tslp_core.metrics import ScoreStats, prior_mismatch, score_stats
+from tslp_core.plugins import Registry, get_registry
+from tslp_core.seeding import check_seed
+from tslp_core.types import ArmSet, ExperimentInfo
+
+
+@dataclass(frozen=True)
+class BanditReport:
+    """Everything an experiment produced: per policy, one :class:`RolloutResult` per arm set."""
+
+    experiment: ExperimentInfo
+    arm_sets: list[ArmSet]
+    results: dict[str, list[RolloutResult]]
+    mismatch: np.ndarray
+
+    def scores(self, policy: str) -> np.ndarray:
+        """All episode scores of a policy, arm set after arm set: shape (n_sets * runs,)."""
+        return np.concatenate([r.scores for r in self.results[policy]])
+
+    def stats(self, policy: str) -> ScoreStats:
+        return score_stats(self.scores(policy))
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-serialisable summary: score statistics per policy and the prior mismatch."""
+        mismatch = self.mismatch[np.isfinite(self.mismatch)]
+        return {
+            "experiment_id": self.experiment.experiment_id,
+            "seed": self.experiment.seed,
+            "config": self.experiment.config,
+            "n_arm_sets": len(self.arm_sets),
+            "n_arms": int(self.arm_sets[0].prior.shape[0]),
+            "prior_mismatch": {
+                "mean": float(mismatch.mean()) if len(mismatch) else None,
+                "per_set": [None if not np.isfinite(m) else float(m) for m in self.mismatch],
+            },
+            "policies": {name: self.stats(name).as_dict() for name in self.results},
+        }
+
+
+def experiment_id(command: str, seed: int, config: dict[str, Any]) -> str:
+    """A stable id: the same command, seed and configuration give the same id."""
+    blob = json.dumps({"command": command, "seed": seed, "config": config}, sort_keys=True, default=str)
+    return hashlib.sha1(blob.encode()).hexdigest()[:12]
+
+
+def check_policies(policies: Sequence[str], registry: Registry) -> tuple[str, ...]:
+    """Validate policy references before any work starts (unknown names list the choices)."""
+    if not policies:
+        raise InputError("no policies given; name at least one (see 'tslp plugins')")
+    duplicates = sorted({p for p in policies if list(policies).count(p) > 1})
+    if duplicates:
+        raise InputError(f"policy listed twice: {', '.join(duplicates)}")
+    for reference in policies:
+        spec, params = resolve("policy", reference, registry)
+        spec.build(**params)  # a bad parameter fails here, not in a worker process
+    return tuple(policies)
+
+
+def run_experiment(
+    arm_sets: Sequence[ArmSet],
+    policies: Sequence[str],
+    *,
+    n_runs: int = 10,
+    protocol: EvaluationProtocol | None = None,
+    seed: int = 0,
+    workers: int = 1,
+    command: str = "bandit",
+    config: dict[str, Any] | None = None,
+    registry: Registry | None = None,
+    keep_history: bool = False,
+) -> BanditReport:
+    """Run every policy ``n_runs`` times on every arm set and fire the experiment's events."""
+    registry = registry or get_registry()
+    protocol = protocol or EvaluationProtocol()
+    seed = check_seed(seed)
+    if isinstance(n_runs, bool) or not isinstance(n_runs, int) or n_runs < 1:
+        raise InputError(f"runs must be an integer >= 1, got {n_runs!r}")
+    if not arm_sets:
+        raise InputError("no arm sets to run on")
+    policies = check_policies(policies, registry)
+    config = {
+        **(config or {}),
+        "policies": list(policies),
+        "runs": n_runs,
+        "steps": protocol.steps,
+        "eval_every": protocol.eval_every,
+        "eval_samples": protocol.eval_samples,
+    }
+    info = ExperimentInfo(
+        experiment_id=experiment_id(command, seed, config),
+        command=command,
+        seed=seed,
+        config=config,
+        plugins=registry.versions(),
+        policies=policies,
+    )
+    hook = registry.hook
+    hook.tslp_experiment_started(experiment=info)
+    for arm_set in arm_sets:
+        hook.tslp_arms_sampled(experiment=info, arm_set=arm_set)
+
+    units = [RolloutUnit(s.index, name, s.prior, s.truth) for s in arm_sets for name in policies]
+    flat = run_units(units, n_runs, protocol, seed, workers=workers, keep_history=keep_history)
+    results: dict[str, list[RolloutResult]] = {name: [] for name in policies}
+    for unit, result in zip(units, flat):
+        results[unit.policy].append(result)
+    for i, arm_set in enumerate(arm_sets):
+        for name in policies:
+            hook.tslp_policy_evaluated(experiment=info, arm_set=arm_set, policy=name, result=results[name][i])
+
+    mismatch = prior_mismatch(np.stack([s.prior for s in arm_sets]), np.stack([s.truth for s in arm_sets]))
+    report = BanditReport(info, list(arm_sets), results, mismatch)
+    hook.tslp_experiment_finished(experiment=info, summary=report.summary())
+    return report

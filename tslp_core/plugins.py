@@ -1,0 +1,202 @@
+"""The plugin manager: loads entry points one by one and builds the registry of components.
+
+pluggy's ``load_setuptools_entrypoints`` stops at the first plugin that fails to import; here
+each entry point of the ``tslp`` group is imported and registered on its own, so that a broken
+plugin is reported by name (with its error) and the rest still load. Setting the environment
+variable ``TSLP_DISABLE_PLUGIN_AUTOLOAD`` to a non-empty value skips every entry point that does
+not belong to the ``tslp`` distribution itself.
+"""
+
+from __future__ import annotations
+
+import difflib
+import os
+import traceback
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from functools import lru_cache
+from importlib.metadata import EntryPoint, entry_points
+from typing import Any
+
+import pluggy
+
+from tslp_core import hookspecs
+from tslp_core.errors import PluginError
+from tslp_core.specs import SPEC_KINDS, ComponentSpec
+
+ENTRY_POINT_GROUP = "tslp"
+FIRST_PARTY_DISTRIBUTION = "tslp"
+DISABLE_AUTOLOAD_ENV = "TSLP_DISABLE_PLUGIN_AUTOLOAD"
+
+_REGISTRATION_HOOKS = {
+    "policy": "tslp_register_policies",
+    "gripper": "tslp_register_grippers",
+    "sampler": "tslp_register_samplers",
+    "prior": "tslp_register_priors",
+    "oracle": "tslp_register_oracles",
+    "object-source": "tslp_register_object_sources",
+}
+
+
+@dataclass(frozen=True)
+class PluginInfo:
+    """One plugin as ``tslp plugins`` shows it."""
+
+    name: str
+    distribution: str
+    version: str
+    status: str  # "loaded", "broken" or "disabled"
+    error: str = ""
+    traceback: str = ""
+    hooks: tuple[str, ...] = ()
+
+    @property
+    def first_party(self) -> bool:
+        return self.distribution == FIRST_PARTY_DISTRIBUTION
+
+
+@dataclass
+class Registry:
+    """All components registered by the loaded plugins, by kind and name."""
+
+    plugin_manager: pluggy.PluginManager
+    plugins: list[PluginInfo]
+    components: dict[str, dict[str, ComponentSpec]] = field(default_factory=dict)
+
+    @property
+    def hook(self) -> Any:
+        """The hook relay, for firing event hooks: ``registry.hook.tslp_experiment_started(...)``."""
+        return self.plugin_manager.hook
+
+    def names(self, kind: str) -> list[str]:
+        """The registered names of one kind, sorted."""
+        return sorted(self.components.get(kind, {}))
+
+    def get(self, kind: str, name: str) -> ComponentSpec:
+        """The spec of ``kind`` called ``name``; an unknown name lists the choices."""
+        specs = self.components.get(kind, {})
+        key = name.strip().lower()
+        if key in specs:
+            return specs[key]
+        choices = ", ".join(sorted(specs)) or "none registered"
+        close = difflib.get_close_matches(key, list(specs), n=1)
+        hint = f" Did you mean {close[0]!r}?" if close else ""
+        raise PluginError(f"unknown {kind} {name!r}; choices: {choices}.{hint}")
+
+    def versions(self) -> dict[str, str]:
+        """Loaded plugin name -> "distribution version", for recording with every experiment."""
+        return {p.name: f"{p.distribution} {p.version}" for p in self.plugins if p.status == "loaded"}
+
+    @property
+    def broken(self) -> list[PluginInfo]:
+        return [p for p in self.plugins if p.status == "broken"]
+
+
+def _one_line(exc: BaseException) -> str:
+    message = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {message}" if message else type(exc).__name__
+
+
+def _distribution(ep: EntryPoint) -> tuple[str, str]:
+    dist = getattr(ep, "dist", None)
+    if dist is None:
+        return "unknown", "unknown"
+    return dist.metadata["Name"] or "unknown", dist.version or "unknown"
+
+
+def _new_manager() -> pluggy.PluginManager:
+    pm = pluggy.PluginManager(hookspecs.PROJECT)
+    pm.add_hookspecs(hookspecs)
+    return pm
+
+
+def _load_entry_points(pm: pluggy.PluginManager, eps: Iterable[EntryPoint], autoload: bool) -> list[PluginInfo]:
+    infos = []
+    for ep in sorted(eps, key=lambda e: e.name):
+        dist, version = _distribution(ep)
+        if not autoload and dist != FIRST_PARTY_DISTRIBUTION:
+            infos.append(PluginInfo(ep.name, dist, version, "disabled", f"{DISABLE_AUTOLOAD_ENV} is set"))
+            continue
+        try:
+            plugin = ep.load()
+            pm.register(plugin, name=ep.name)
+        except Exception as exc:  # a plugin's own bug must not take the others down
+            infos.append(PluginInfo(ep.name, dist, version, "broken", _one_line(exc), traceback.format_exc()))
+            continue
+        hooks = tuple(sorted(h.name for h in pm.get_hookcallers(plugin) or ()))
+        infos.append(PluginInfo(ep.name, dist, version, "loaded", hooks=hooks))
+    return infos
+
+
+def _collect_components(pm: pluggy.PluginManager, infos: list[PluginInfo]) -> dict[str, dict[str, ComponentSpec]]:
+    """Call each plugin's registration hooks on its own, so a failure is pinned on that plugin."""
+    by_name = {info.name: i for i, info in enumerate(infos)}
+    components: dict[str, dict[str, ComponentSpec]] = {kind: {} for kind in _REGISTRATION_HOOKS}
+    for kind, hook_name in _REGISTRATION_HOOKS.items():
+        spec_class = SPEC_KINDS[kind]
+        for impl in getattr(pm.hook, hook_name).get_hookimpls():
+            plugin_name = impl.plugin_name
+            try:
+                specs = list(impl.function() or ())
+                for spec in specs:
+                    if not isinstance(spec, spec_class):
+                        raise PluginError(f"{hook_name} returned {type(spec).__name__}, expected {spec_class.__name__}")
+            except Exception as exc:
+                index = by_name[plugin_name]
+                info = infos[index]
+                infos[index] = PluginInfo(
+                    info.name, info.distribution, info.version, "broken",
+                    f"{hook_name} failed: {_one_line(exc)}", traceback.format_exc(),
+                )
+                pm.unregister(name=plugin_name)
+                for table in components.values():
+                    for name in [n for n, s in table.items() if s.plugin == plugin_name]:
+                        del table[name]
+                continue
+            for spec in specs:
+                spec = _with_plugin(spec, plugin_name)
+                existing = components[kind].get(spec.name)
+                if existing is not None:
+                    raise PluginError(
+                        f"{kind} name {spec.name!r} is registered twice: by plugin {existing.plugin!r} "
+                        f"and by plugin {plugin_name!r}; uninstall one of them or set {DISABLE_AUTOLOAD_ENV}=1"
+                    )
+                components[kind][spec.name] = spec
+    return components
+
+
+def _with_plugin(spec: ComponentSpec, plugin_name: str) -> ComponentSpec:
+    object.__setattr__(spec, "plugin", plugin_name)
+    return spec
+
+
+def build_registry(
+    eps: Iterable[EntryPoint] | None = None,
+    *,
+    extra_plugins: Iterable[tuple[str, object]] = (),
+    autoload: bool | None = None,
+) -> Registry:
+    """Load the plugins and collect their components.
+
+    :param eps: entry points to load; by default those of the ``tslp`` group.
+    :param extra_plugins: (name, module-or-object) pairs registered directly, for tests.
+    :param autoload: load third-party entry points; by default unless the environment variable
+        ``TSLP_DISABLE_PLUGIN_AUTOLOAD`` is set.
+    """
+    if autoload is None:
+        autoload = not os.environ.get(DISABLE_AUTOLOAD_ENV)
+    if eps is None:
+        eps = entry_points(group=ENTRY_POINT_GROUP)
+    pm = _new_manager()
+    infos = _load_entry_points(pm, eps, autoload)
+    for name, plugin in extra_plugins:
+        pm.register(plugin, name=name)
+        infos.append(PluginInfo(name, "local", "", "loaded"))
+    components = _collect_components(pm, infos)
+    return Registry(pm, infos, components)
+
+
+@lru_cache(maxsize=1)
+def get_registry() -> Registry:
+    """The process-wide registry, built on first use."""
+    return build_registry()

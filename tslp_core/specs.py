@@ -1,0 +1,154 @@
+"""Registration specs: what a plugin hands back from a ``tslp_register_*`` hook.
+
+A spec names one component, says in one line what it is for, and says how to build it. The
+factory may be a callable or a lazy ``"module:attribute"`` string, so that registering a plugin
+imports nothing heavy (torch is imported only when the GQ-CNN prior is actually built).
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import re
+from dataclasses import dataclass, field
+from typing import Any, Callable, ClassVar
+
+from tslp_core.errors import PluginError
+
+_NAME = re.compile(r"^[a-z0-9][a-z0-9_.\-]*$")
+
+
+@dataclass(frozen=True)
+class ComponentSpec:
+    """Base of every spec: a unique ``name`` within its kind, a ``factory``, a one-line ``help``.
+
+    ``plugin`` is filled in by the registry with the name of the plugin that registered it.
+    """
+
+    kind: ClassVar[str] = "component"
+
+    name: str
+    factory: Callable[..., Any] | str
+    help: str
+    defaults: dict[str, Any] = field(default_factory=dict)
+    plugin: str = ""
+
+    def __post_init__(self) -> None:
+        name = str(self.name).strip().lower()
+        if not _NAME.match(name):
+            raise PluginError(
+                f"invalid {self.kind} name {self.name!r}: use lower-case letters, digits, '-', '_' or '.'"
+            )
+        object.__setattr__(self, "name", name)
+        if not isinstance(self.help, str) or not self.help.strip():
+            raise PluginError(f"{self.kind} {name!r} has no help text: give a one-line description")
+
+    def resolve_factory(self) -> Callable[..., Any]:
+        """The factory as a callable, importing a lazy ``"module:attribute"`` reference."""
+        if callable(self.factory):
+            return self.factory
+        module_name, _, attribute = self.factory.partition(":")
+        try:
+            target: Any = importlib.import_module(module_name)
+            for part in attribute.split("."):
+                target = getattr(target, part)
+        except (ImportError, AttributeError) as exc:
+            raise PluginError(
+                f"{self.kind} {self.name!r} from plugin {self.plugin!r}: cannot import factory "
+                f"{self.factory!r} ({type(exc).__name__}: {exc})"
+            ) from exc
+        return target
+
+    def parameters(self) -> list[str]:
+        """Names of the keyword parameters a user may set (``name:key=value``)."""
+        signature = inspect.signature(self.resolve_factory())
+        return [
+            p.name
+            for p in signature.parameters.values()
+            if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD) and p.default is not p.empty
+        ]
+
+    def build(self, *args: Any, **params: Any) -> Any:
+        """Call the factory with the spec's defaults overridden by ``params``."""
+        factory = self.resolve_factory()
+        allowed = self.parameters()
+        unknown = sorted(set(params) - set(allowed))
+        if unknown:
+            choices = ", ".join(allowed) or "none"
+            raise PluginError(
+                f"{self.kind} {self.name!r} has no parameter {', '.join(map(repr, unknown))}; "
+                f"parameters: {choices}"
+            )
+        return factory(*args, **{**self.defaults, **params})
+
+
+@dataclass(frozen=True)
+class PolicySpec(ComponentSpec):
+    """A bandit policy. ``uses_truth`` marks a policy that may see the hidden p (the oracle)."""
+
+    kind: ClassVar[str] = "policy"
+    uses_truth: bool = False
+
+
+@dataclass(frozen=True)
+class SamplerSpec(ComponentSpec):
+    """A grasp sampler; its factory takes the gripper as first argument."""
+
+    kind: ClassVar[str] = "sampler"
+
+
+@dataclass(frozen=True)
+class PriorSpec(ComponentSpec):
+    """A prior model giving P(success) for grasps on an observation."""
+
+    kind: ClassVar[str] = "prior"
+
+
+@dataclass(frozen=True)
+class OracleSpec(ComponentSpec):
+    """A quality oracle; its factory takes the gripper as first argument."""
+
+    kind: ClassVar[str] = "oracle"
+
+
+@dataclass(frozen=True)
+class GripperSpec(ComponentSpec):
+    """A gripper (hand geometry and contact model)."""
+
+    kind: ClassVar[str] = "gripper"
+
+
+@dataclass(frozen=True)
+class ObjectSourceSpec(ComponentSpec):
+    """A source of object meshes (a dataset, a folder ...)."""
+
+    kind: ClassVar[str] = "object-source"
+
+
+SPEC_KINDS: dict[str, type[ComponentSpec]] = {
+    cls.kind: cls for cls in (PolicySpec, SamplerSpec, PriorSpec, OracleSpec, GripperSpec, ObjectSourceSpec)
+}
+
+
+def _parse_value(text: str) -> Any:
+    for convert in (int, float):
+        try:
+            return convert(text)
+        except ValueError:
+            pass
+    return {"true": True, "false": False}.get(text.lower(), text)
+
+
+def parse_reference(text: str) -> tuple[str, dict[str, Any]]:
+    """Split a component reference ``"name:key=value,key=value"`` into name and parameters.
+
+    ``"ts:S=20"`` -> ``("ts", {"S": 20})``; a bare name has no parameters.
+    """
+    name, _, rest = text.strip().partition(":")
+    params: dict[str, Any] = {}
+    for item in filter(None, (part.strip() for part in rest.split(","))):
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise PluginError(f"cannot read parameter {item!r} in {text!r}: write name:key=value,key=value")
+        params[key.strip()] = _parse_value(value.strip())
+    return name.strip(), params

@@ -1,0 +1,189 @@
+"""Plain data shared by the core and every plugin.
+
+Grasps come in batches (structure of arrays) rather than as lists of objects, because every
+consumer (prior, oracle, logger) works on all K arms at once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    import trimesh
+
+FloatArray = np.ndarray
+IntArray = np.ndarray
+
+
+@dataclass(frozen=True)
+class CameraIntrinsics:
+    """A pinhole camera: focal lengths and principal point in pixels, image size."""
+
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    width: int
+    height: int
+
+    @classmethod
+    def phoxi_s_half(cls) -> CameraIntrinsics:
+        """The default camera: a Photoneo PhoXi S at half of its "small" mode (516x386)."""
+        return cls(fx=552.5, fy=552.5, cx=255.5, cy=191.75, width=516, height=386)
+
+    @property
+    def matrix(self) -> FloatArray:
+        """The 3x3 camera matrix K."""
+        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+    def project(self, points: FloatArray) -> FloatArray:
+        """Camera-frame points (N, 3) -> pixel coordinates (N, 2) as (u, v) = (column, row)."""
+        points = np.asarray(points, dtype=float)
+        z = points[:, 2]
+        return np.stack([self.fx * points[:, 0] / z + self.cx, self.fy * points[:, 1] / z + self.cy], axis=1)
+
+    def deproject(self, pixels: FloatArray, depths: FloatArray) -> FloatArray:
+        """Pixels (N, 2) as (u, v) with depths (N,) in metres -> camera-frame points (N, 3)."""
+        pixels = np.asarray(pixels, dtype=float)
+        depths = np.asarray(depths, dtype=float)
+        x = (pixels[:, 0] - self.cx) * depths / self.fx
+        y = (pixels[:, 1] - self.cy) * depths / self.fy
+        return np.stack([x, y, depths], axis=1)
+
+
+@dataclass(frozen=True)
+class Observation:
+    """One depth image with the camera that took it.
+
+    ``depth`` is float32 metres along the optical axis, shape (height, width); ``camera_pose`` is
+    the 4x4 transform from camera frame to world frame (camera looks along its +z axis).
+    """
+
+    depth: FloatArray
+    intrinsics: CameraIntrinsics
+    camera_pose: FloatArray
+
+    def deproject(self, pixels: FloatArray, depths: FloatArray) -> FloatArray:
+        """Pixels (N, 2) and depths (N,) -> world-frame points (N, 3)."""
+        cam = self.intrinsics.deproject(pixels, depths)
+        return cam @ self.camera_pose[:3, :3].T + self.camera_pose[:3, 3]
+
+
+@dataclass(frozen=True)
+class ImageGrasps:
+    """Parallel-jaw grasps in image space: centre pixel (u, v), jaw-axis angle (radians, in the
+    image plane), grasp depth (metres from the camera) and jaw width in pixels."""
+
+    center: FloatArray
+    angle: FloatArray
+    depth: FloatArray
+    width: FloatArray
+
+    def __len__(self) -> int:
+        return len(self.angle)
+
+
+@dataclass(frozen=True)
+class ParallelJawGrasps:
+    """A batch of N parallel-jaw grasps in the world frame.
+
+    ``center`` (N, 3) is the point midway between the jaws, ``axis`` (N, 3) the unit vector along
+    which the jaws close, ``approach`` (N, 3) the unit direction the hand moves in (towards the
+    object), ``opening`` (N,) the jaw opening in metres before closing. ``image`` holds the same
+    grasps in image space when they were sampled from a depth image.
+    """
+
+    center: FloatArray
+    axis: FloatArray
+    approach: FloatArray
+    opening: FloatArray
+    image: ImageGrasps | None = None
+
+    kind: str = field(default="parallel-jaw", init=False)
+
+    def __len__(self) -> int:
+        return len(self.center)
+
+
+@dataclass(frozen=True)
+class SuctionGrasps:
+    """A batch of N suction grasps: contact ``point`` (N, 3) and unit ``approach`` (N, 3)."""
+
+    point: FloatArray
+    approach: FloatArray
+    image_center: FloatArray | None = None
+    image_depth: FloatArray | None = None
+
+    kind: str = field(default="suction", init=False)
+
+    def __len__(self) -> int:
+        return len(self.point)
+
+
+Grasps = ParallelJawGrasps | SuctionGrasps
+
+
+@dataclass(frozen=True)
+class PlacedObject:
+    """An object resting on the table in one stable pose, in the world frame.
+
+    The table is the plane z = ``table_z``; ``mesh`` is already transformed into the world.
+    """
+
+    name: str
+    mesh: trimesh.Trimesh
+    mass: float
+    center_of_mass: FloatArray
+    table_z: float = 0.0
+    pose_index: int = 0
+    pose_probability: float = 1.0
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class BanditProblem:
+    """What a policy may know about K arms: the prior ``q`` (K,) and, only for policies that
+    declare ``uses_truth``, the hidden success probabilities ``p`` (K,)."""
+
+    prior: FloatArray
+    truth: FloatArray | None = None
+
+    @property
+    def n_arms(self) -> int:
+        return len(self.prior)
+
+
+@dataclass(frozen=True)
+class ArmSet:
+    """One sampled set of K arms with their prior ``q`` and truth ``p`` (both shape (K,)).
+
+    ``grasps``, ``observation`` and ``placed`` are present when the arms come from a simulated
+    scene, and None when they were given as arrays (``tslp bandit``).
+    """
+
+    index: int
+    prior: FloatArray
+    truth: FloatArray
+    grasps: Grasps | None = None
+    observation: Observation | None = None
+    placed: PlacedObject | None = None
+
+
+@dataclass(frozen=True)
+class ExperimentInfo:
+    """What an event hook learns about the experiment it observes.
+
+    ``command`` is the CLI command or API entry point ("bandit", "explore", "benchmark"),
+    ``config`` the resolved options (JSON-serialisable), ``plugins`` maps plugin name to
+    "distribution version".
+    """
+
+    experiment_id: str
+    command: str
+    seed: int
+    config: dict[str, Any]
+    plugins: dict[str, str]
+    policies: tuple[str, ...]
