@@ -1,0 +1,3 @@
+from tslp_core.cli import main
+
+main()

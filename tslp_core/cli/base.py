@@ -1,0 +1,102 @@
+"""The ``tslp`` group and what every command shares: error handling and registry-backed options.
+
+Plugins are loaded once, when this module is imported, so that option choices (policies,
+samplers, priors, oracles) come from the registry: a third-party policy shows up in ``--help``
+and is accepted.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import click
+
+from tslp_core import __version__
+from tslp_core.errors import TslpError
+from tslp_core.plugins import get_registry
+from tslp_core.specs import parse_reference
+
+PAPER_POLICIES = ("greedy", "ts-uniform", "tslp-5", "tslp-10", "tslp-50", "tslp-100", "oracle")
+
+registry = get_registry()
+
+
+class TslpGroup(click.Group):
+    """Turns a :class:`TslpError` into a one-line ``Error: ...`` and exit status 2."""
+
+    def invoke(self, ctx: click.Context) -> Any:
+        try:
+            return super().invoke(ctx)
+        except TslpError as exc:
+            error = click.ClickException(str(exc))
+            error.exit_code = 2
+            raise error from None
+
+
+class ComponentList(click.ParamType):
+    """A comma-separated list of component references (``name`` or ``name:key=value``), checked
+    against the registry so an unknown name is a usage error that lists the choices."""
+
+    def __init__(self, kind: str) -> None:
+        self.kind = kind
+        self.name = f"{kind}[,{kind}...]"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> tuple[str, ...]:
+        if isinstance(value, tuple):
+            return value
+        references = tuple(part.strip() for part in str(value).split(",") if part.strip())
+        if not references:
+            self.fail(f"give at least one {self.kind}", param, ctx)
+        for reference in references:
+            try:
+                registry.get(self.kind, parse_reference(reference)[0])
+            except TslpError as exc:
+                self.fail(str(exc), param, ctx)
+        return references
+
+
+def choices_help(kind: str) -> str:
+    return "Choices: " + ", ".join(registry.names(kind)) + "."
+
+
+@click.group(cls=TslpGroup, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="tslp")
+def cli() -> None:
+    """tslp: grasp exploration with learned priors (Thompson sampling whose Beta prior comes
+    from a grasp-quality network).
+
+    Third-party plugins are loaded from the 'tslp' entry-point group; set
+    TSLP_DISABLE_PLUGIN_AUTOLOAD=1 to load only tslp's own.
+    """
+    for plugin in registry.broken:
+        click.echo(
+            f"tslp: warning: plugin {plugin.name!r} ({plugin.distribution} {plugin.version}) is broken: "
+            f"{plugin.error}",
+            err=True,
+        )
+
+
+def protocol_options(func: Any) -> Any:
+    """The options shared by every command that runs the evaluation protocol."""
+    options = [
+        click.option(
+            "--policies", type=ComponentList("policy"), default=",".join(PAPER_POLICIES), show_default=True,
+            help="Comma-separated policies; parameters as name:key=value (e.g. ts:S=20). " + choices_help("policy"),
+        ),
+        click.option("--runs", type=click.IntRange(min=1), default=10, show_default=True,
+                     help="Independent runs of each policy on each arm set."),
+        click.option("--steps", type=click.IntRange(min=1), default=500, show_default=True,
+                     help="Learning steps (grasp attempts) per run."),
+        click.option("--eval-every", type=click.IntRange(min=1), default=10, show_default=True,
+                     help="Evaluate the policy every this many steps, starting at step 0."),
+        click.option("--eval-samples", type=click.IntRange(min=1), default=100, show_default=True,
+                     help="Actions drawn, without learning, at each evaluation."),
+        click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+                     help="Seed of every random stream; the same seed gives the same numbers."),
+        click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True,
+                     help="Processes to run the (arm set, policy) units in; results do not depend on it."),
+        click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON."),
+    ]
+    for option in reversed(options):
+        func = option(func)
+    return func

@@ -1,0 +1,55 @@
+"""``tslp plugins``: one view of the registry, as a table or JSON."""
+
+from __future__ import annotations
+
+import json
+
+import click
+
+from tslp_core.cli.base import cli, registry
+from tslp_core.plugins import DISABLE_AUTOLOAD_ENV
+
+
+@cli.command()
+@click.option("--json", "as_json", is_flag=True, help="Print JSON instead of a table.")
+@click.option("-v", "--verbose", is_flag=True, help="Show the traceback of broken plugins.")
+def plugins(as_json: bool, verbose: bool) -> None:
+    """List the plugins and the components they register."""
+    components = [
+        {
+            "kind": kind,
+            "name": spec.name,
+            "plugin": spec.plugin,
+            "help": spec.help,
+        }
+        for kind in registry.components
+        for spec in (registry.components[kind][n] for n in registry.names(kind))
+    ]
+    plugin_rows = [
+        {
+            "name": p.name,
+            "distribution": p.distribution,
+            "version": p.version,
+            "status": p.status,
+            "error": p.error,
+            "hooks": list(p.hooks),
+        }
+        for p in registry.plugins
+    ]
+    if as_json:
+        click.echo(json.dumps({"plugins": plugin_rows, "components": components}, indent=2))
+        return
+    dist_of = {p.name: f"{p.distribution} {p.version}" for p in registry.plugins}
+    rows = [(c["kind"], c["name"], f"{c['plugin']} ({dist_of.get(c['plugin'], '')})", c["help"]) for c in components]
+    widths = [max([len(h)] + [len(r[i]) for r in rows]) for i, h in enumerate(("kind", "name", "plugin"))]
+    click.echo(f"{'kind':<{widths[0]}}  {'name':<{widths[1]}}  {'plugin':<{widths[2]}}  help")
+    for row in rows:
+        click.echo(f"{row[0]:<{widths[0]}}  {row[1]:<{widths[1]}}  {row[2]:<{widths[2]}}  {row[3]}")
+    for p in registry.plugins:
+        if p.status == "loaded":
+            continue
+        click.echo(f"\n{p.status}: {p.name} ({p.distribution} {p.version}): {p.error}")
+        if verbose and p.traceback:
+            click.echo(p.traceback.rstrip())
+    if any(p.status == "disabled" for p in registry.plugins):
+        click.echo(f"\n(third-party plugins are disabled because {DISABLE_AUTOLOAD_ENV} is set)")
