@@ -10,6 +10,7 @@ STAMP := $(VENV)/.tslp-installed
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet torch==2.13.0  # the CPU wheel; an unpinned torch pulls CUDA
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 

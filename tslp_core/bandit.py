@@ -23,17 +23,14 @@ from __future__ import annotations
 
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
 from tslp_core.errors import InputError
 from tslp_core.protocols import Policy
-from tslp_core.seeding import Seed, generator, name_key
+from tslp_core.seeding import Seed, Stream, generator, name_key
 from tslp_core.types import BanditProblem, FloatArray, IntArray
-
-_REWARD_STREAM = 0
-_POLICY_STREAM = 1
 
 
 @dataclass(frozen=True)
@@ -160,8 +157,8 @@ def run_unit(
         unit.truth,
         n_runs,
         protocol,
-        policy_rng=generator(seed, unit.set_index, _POLICY_STREAM, name_key(unit.policy)),
-        reward_rng=generator(seed, unit.set_index, _REWARD_STREAM),
+        policy_rng=generator(seed, unit.set_index, Stream.POLICY, name_key(unit.policy)),
+        reward_rng=generator(seed, unit.set_index, Stream.REWARDS),
         name=unit.policy,
         keep_history=keep_history,
     )
@@ -179,12 +176,23 @@ def run_units(
     *,
     workers: int = 1,
     keep_history: bool = False,
+    on_done: Callable[[RolloutResult], None] | None = None,
 ) -> list[RolloutResult]:
-    """Run every unit, in this process (``workers=1``) or in a pool; results in ``units`` order."""
+    """Run every unit, in this process (``workers=1``) or in a pool; results in ``units`` order.
+
+    ``on_done`` is called after each unit (for a progress bar).
+    """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise InputError(f"workers must be an integer >= 1, got {workers!r}")
     jobs = [(unit, n_runs, protocol, seed, keep_history) for unit in units]
     if workers == 1 or len(jobs) <= 1:
-        return [_run_unit_args(job) for job in jobs]
+        results = map(_run_unit_args, jobs)
+        return [_notify(result, on_done) for result in results]
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(_run_unit_args, jobs))
+        return [_notify(result, on_done) for result in pool.map(_run_unit_args, jobs)]
+
+
+def _notify(result: RolloutResult, on_done: Callable[[RolloutResult], None] | None) -> RolloutResult:
+    if on_done is not None:
+        on_done(result)
+    return result

@@ -20,6 +20,7 @@ from tslp_core.components import resolve
 from tslp_core.errors import InputError
 from tslp_core.metrics import ScoreStats, prior_mismatch, score_stats
 from tslp_core.plugins import Registry, get_registry
+from tslp_core.progress import progress_bar
 from tslp_core.seeding import check_seed
 from tslp_core.types import ArmSet, ExperimentInfo
 
@@ -88,6 +89,7 @@ def run_experiment(
     config: dict[str, Any] | None = None,
     registry: Registry | None = None,
     keep_history: bool = False,
+    progress: bool = False,
 ) -> BanditReport:
     """Run every policy ``n_runs`` times on every arm set and fire the experiment's events."""
     registry = registry or get_registry()
@@ -120,7 +122,10 @@ def run_experiment(
         hook.tslp_arms_sampled(experiment=info, arm_set=arm_set)
 
     units = [RolloutUnit(s.index, name, s.prior, s.truth) for s in arm_sets for name in policies]
-    flat = run_units(units, n_runs, protocol, seed, workers=workers, keep_history=keep_history)
+    with progress_bar(len(units), "rollouts", enabled=progress) as bar:
+        flat = run_units(
+            units, n_runs, protocol, seed, workers=workers, keep_history=keep_history, on_done=lambda _: bar.update()
+        )
     results: dict[str, list[RolloutResult]] = {name: [] for name in policies}
     for unit, result in zip(units, flat):
         results[unit.policy].append(result)

@@ -17,6 +17,16 @@ from tslp_core.errors import InputError
 Seed = int | np.random.SeedSequence
 
 
+class Stream:
+    """The second element of every stream key: what the stream is for (the first is the arm set)."""
+
+    REWARDS = 0  # learning rewards, shared by every policy on an arm set (common random numbers)
+    POLICY = 1  # a policy's own draws; followed by the policy name's key
+    SAMPLER = 2  # the grasps of an arm set
+    ORACLE = 3  # the perturbations of the quality oracle
+    RENDER = 4  # depth-image noise
+
+
 def check_seed(seed: object) -> int:
     """A validated non-negative integer seed; anything else is an :class:`InputError`."""
     if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):

@@ -55,6 +55,23 @@ class ComponentList(click.ParamType):
         return references
 
 
+class ComponentChoice(ComponentList):
+    """One component reference (``name`` or ``name:key=value``) checked against the registry."""
+
+    def __init__(self, kind: str) -> None:
+        super().__init__(kind)
+        self.name = kind
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> str:
+        references = super().convert(value, param, ctx)
+        if len(references) != 1:
+            self.fail(f"give one {self.kind}, not {len(references)}", param, ctx)
+        return references[0]
+
+    def get_metavar(self, param: click.Parameter, ctx: click.Context | None = None) -> str:
+        return "[" + "|".join(registry.names(self.kind)) + "]"
+
+
 def choices_help(kind: str) -> str:
     return "Choices: " + ", ".join(registry.names(kind)) + "."
 

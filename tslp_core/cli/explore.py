@@ -1,0 +1,90 @@
+"""``tslp explore``: the whole method on one object pose, with a recording of the experiment."""
+
+from __future__ import annotations
+
+import json
+import re
+import shlex
+from pathlib import Path
+
+import click
+
+from tslp_core.bandit import EvaluationProtocol
+from tslp_core.cli.base import ComponentChoice, cli, protocol_options
+from tslp_core.explore import DEFAULT_OBJECT, ExploreResult, explore
+
+
+def default_recording(object_ref: str, pose: int, seed: int) -> Path:
+    """``tslp-<object>-pose<N>-seed<S>.rrd`` in the current folder."""
+    stem = re.sub(r"[^A-Za-z0-9_.-]+", "-", Path(object_ref).stem if "/" not in object_ref else object_ref)
+    return Path(f"tslp-{stem.strip('-')}-pose{pose}-seed{seed}.rrd")
+
+
+def format_explore(result: ExploreResult) -> str:
+    """Per policy: score (mean +- 95 % CI), the arm it settled on and its true p; then M."""
+    report = result.report
+    config = report.experiment.config
+    summary = report.summary()
+    lines = [
+        f"object {result.model.name}, pose {result.placed.pose_index} (probability {result.placed.pose_probability:.3f}); "
+        f"{config['arm_sets']} arm sets x {config['arms']} arms, {config['runs']} runs each, {config['steps']} steps",
+        f"prior mismatch M = {summary['prior_mismatch']['mean']:.3f} "
+        f"(Kendall tau-b between prior q and truth p, mean over arm sets; best true p in set 0: "
+        f"{report.arm_sets[0].truth.max():.2f})",
+        "",
+    ]
+    width = max(len("policy"), *(len(p) for p in report.results))
+    lines.append(f"{'policy':<{width}}  {'score':>6}  {'95% CI':>8}  {'settled p':>9}  set 0: arm (share of runs, true p)")
+    for name in report.results:
+        stats = report.stats(name)
+        outcome = result.outcome(name)
+        lines.append(
+            f"{name:<{width}}  {stats.mean:6.2f}  +-{(stats.ci_high - stats.ci_low) / 2:6.2f}  "
+            f"{outcome.settled_truth.mean():9.2f}  arm {outcome.modal_arm:3d} ({outcome.modal_share:4.0%}, "
+            f"p = {outcome.modal_truth:.2f})"
+        )
+    lines.append("")
+    lines.append("score: the paper's scaled reward (100 = always the best arm); settled p: mean true p of the arm")
+    lines.append("each run ends up believing best.")
+    if result.recording is not None:
+        lines.append(f"recording: {result.recording}   open it with: rerun {shlex.quote(str(result.recording))}")
+    return "\n".join(lines)
+
+
+@cli.command(name="explore")
+@click.option("--object", "object_ref", default=DEFAULT_OBJECT, show_default=True,
+              help="SOURCE/ID (see `tslp objects`) or a mesh file.")
+@click.option("--pose", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Stable pose index (0 = most probable; see `tslp observe OBJECT`).")
+@click.option("--scale", type=float, default=None, help="Mesh files: factor from file units to metres.")
+@click.option("--gripper", type=ComponentChoice("gripper"), default="yumi", show_default=True)
+@click.option("--sampler", type=ComponentChoice("sampler"), default="antipodal", show_default=True)
+@click.option("--prior", type=ComponentChoice("prior"), default="gqcnn", show_default=True)
+@click.option("--oracle", type=ComponentChoice("oracle"), default="wrench", show_default=True)
+@click.option("--arms", type=click.IntRange(min=2), default=100, show_default=True, help="Grasps (arms) per arm set.")
+@click.option("--arm-sets", type=click.IntRange(min=1), default=10, show_default=True,
+              help="Independently sampled arm sets.")
+@click.option("--out", type=click.Path(path_type=Path), default=None,
+              help="Recording file (.rrd); default tslp-<object>-pose<N>-seed<S>.rrd here.")
+@click.option("--no-record", is_flag=True, help="Write no recording.")
+@protocol_options
+def explore_command(object_ref: str, pose: int, scale: float | None, gripper: str, sampler: str, prior: str,
+                    oracle: str, arms: int, arm_sets: int, out: Path | None, no_record: bool,
+                    policies: tuple[str, ...], runs: int, steps: int, eval_every: int, eval_samples: int,
+                    seed: int, workers: int, as_json: bool) -> None:
+    """Explore one object pose: sample grasps on its depth image, score them with the prior
+    model and the hidden oracle, and let every policy learn by trying them.
+
+    Prints per policy the score (mean +- 95 % CI), the arm it settled on and its true p, and the
+    prior mismatch M; writes a rerun recording of the whole experiment.
+    """
+    from tslp_core.cli.world import source_params
+
+    record = None if no_record else (out or default_recording(object_ref, pose, seed))
+    result = explore(
+        object_ref, pose=pose, gripper=gripper, sampler=sampler, prior=prior, oracle=oracle, policies=policies,
+        n_arms=arms, n_sets=arm_sets, n_runs=runs, seed=seed, record=record, workers=workers,
+        protocol=EvaluationProtocol(steps=steps, eval_every=eval_every, eval_samples=eval_samples),
+        progress=not as_json, object_params=source_params(object_ref, scale),
+    )
+    click.echo(json.dumps(result.summary(), indent=2) if as_json else format_explore(result))
