@@ -113,7 +113,8 @@ def test_world_grasps_are_top_down_across_the_box_at_the_sampled_depth() -> None
     offset = 0.05 - grasps.center[:, 2]
     np.testing.assert_allclose(offset, grasps.image.depth - (0.8 - 0.05), atol=1e-9)
     assert offset.min() >= params.min_depth_offset - 1e-9 and offset.max() <= params.max_depth_offset + 1e-9
-    assert offset.min() < 0.012 and offset.max() > 0.033
+    span = params.max_depth_offset - params.min_depth_offset
+    assert offset.min() < params.min_depth_offset + 0.2 * span and offset.max() > params.max_depth_offset - 0.2 * span
     # the image width is the open gripper projected at the grasp depth (Dex-Net's width_px)
     np.testing.assert_allclose(grasps.image.width, 0.05 * INTR.fx / grasps.image.depth)
 

@@ -60,9 +60,11 @@ class AntipodalParams:
         surface before it reached its contact.
 
     Grasp depth
-        ``min_depth_offset`` (0.005 m; Dex-Net 2.0 0.005) and ``max_depth_offset`` (0.04 m;
+        ``min_depth_offset`` (0.005 m; Dex-Net 2.0 0.005) and ``max_depth_offset`` (0.02 m;
         Dex-Net 2.0 0.04): the grasp depth is drawn uniformly between these offsets below the
-        highest surface point on the segment between the two contacts. Dex-Net measures from
+        highest surface point on the segment between the two contacts. tslp's objects are about
+        4 cm tall in most poses (the Dex-Net rescaling), so Dex-Net's 4 cm would put many grasps
+        at the table; 2 cm reaches mid-height. Dex-Net measures from
         the smallest depth in a 2x2 window at the centre pixel instead, which misses a higher
         point off-centre. Collisions of deeper grasps with the table are left to the oracle,
         as in Dex-Net.
@@ -85,7 +87,7 @@ class AntipodalParams:
     jaw_clearance: bool = True
     contact_margin_px: float = 2.0
     min_depth_offset: float = 0.005
-    max_depth_offset: float = 0.04
+    max_depth_offset: float = 0.02
     max_rejection_samples: int = 1_000_000
     batch_size: int = 8192
 

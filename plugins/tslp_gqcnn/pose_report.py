@@ -1,0 +1,131 @@
+"""``tslp prior evaluate MODEL --objects ...``: the GQ-CNN against the oracle on every stable pose.
+
+Pools the (q, p) pairs of every arm for the classification metrics, and reports the prior
+mismatch M per pose with its histogram (the paper's Fig. 3a).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from tslp_core.errors import InputError
+from tslp_core.prior_eval import PoseScores, score_poses
+from tslp_gqcnn.metrics import Metrics, format_metrics, score_predictions
+
+HISTOGRAM_BINS = np.linspace(0.0, 1.0, 21)
+
+
+@dataclass(frozen=True)
+class ObjectsReport:
+    model: str
+    objects: str
+    poses: list[PoseScores]
+    skipped_objects: list[tuple[str, str]]
+    metrics: Metrics
+
+    @property
+    def scored(self) -> list[PoseScores]:
+        return [p for p in self.poses if not p.error]
+
+    @property
+    def mismatch(self) -> np.ndarray:
+        values = np.array([p.mismatch for p in self.scored])
+        return values[np.isfinite(values)]
+
+    def histogram(self) -> tuple[np.ndarray, np.ndarray]:
+        counts, edges = np.histogram(self.mismatch, bins=HISTOGRAM_BINS)
+        return counts, edges
+
+    def to_dict(self) -> dict[str, Any]:
+        counts, edges = self.histogram()
+        m = self.mismatch
+        return {
+            "model": self.model,
+            "objects": self.objects,
+            "poses": len(self.poses),
+            "poses_scored": len(self.scored),
+            "poses_without_enough_grasps": len(self.poses) - len(self.scored),
+            "objects_skipped": [{"object": o, "reason": r} for o, r in self.skipped_objects],
+            "mismatch": {
+                "mean": float(m.mean()) if len(m) else None,
+                "median": float(np.median(m)) if len(m) else None,
+                "std": float(m.std()) if len(m) else None,
+                "histogram": {"edges": edges.tolist(), "counts": counts.tolist()},
+                "per_pose": [
+                    {"object": p.task.object_id, "pose": p.task.pose_index, "M": p.mismatch} for p in self.scored
+                ],
+            },
+            **self.metrics.to_dict(),
+        }
+
+    def format(self) -> str:
+        m = self.mismatch
+        counts, edges = self.histogram()
+        lines = [
+            f"model: {self.model}\nobjects: {self.objects}: {len(self.poses)} stable poses, {len(self.scored)} with "
+            f"enough grasps, {len(self.skipped_objects)} objects skipped",
+            format_metrics(self.metrics),
+            "",
+            f"prior mismatch M over {len(m)} poses: mean {m.mean():.3f}, median {np.median(m):.3f}, std {m.std():.3f}",
+            "histogram of M:",
+        ]
+        top = max(int(counts.max()), 1)
+        for count, low, high in zip(counts, edges[:-1], edges[1:]):
+            lines.append(f"  [{low:.2f}, {high:.2f})  {count:5d}  {'#' * int(round(40 * count / top))}")
+        return "\n".join(lines)
+
+
+def draw_histogram(counts: np.ndarray, edges: np.ndarray, path: str | Path, title: str) -> None:
+    """A bar chart PNG of the M histogram, drawn with OpenCV (no plotting library needed)."""
+    import cv2
+
+    width, height, margin = 800, 450, 60
+    image = np.full((height, width, 3), 255, np.uint8)
+    top = max(int(counts.max()), 1)
+    plot_w, plot_h = width - 2 * margin, height - 2 * margin
+    bar_w = plot_w / len(counts)
+    for i, count in enumerate(counts):
+        x0 = int(margin + i * bar_w) + 2
+        x1 = int(margin + (i + 1) * bar_w) - 2
+        y0 = int(height - margin - plot_h * count / top)
+        cv2.rectangle(image, (x0, y0), (x1, height - margin), (180, 110, 40), -1)
+        if count:
+            cv2.putText(image, str(int(count)), (x0, y0 - 5), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (0, 0, 0), 1)
+    cv2.line(image, (margin, height - margin), (width - margin, height - margin), (0, 0, 0), 1)
+    for value in np.linspace(0, 1, 6):
+        x = int(margin + plot_w * (value - edges[0]) / (edges[-1] - edges[0]))
+        cv2.putText(image, f"{value:.1f}", (x - 10, height - margin + 20), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 1)
+    cv2.putText(image, "prior mismatch M = (1 - Kendall tau_b(q, p)) / 2", (margin, height - 15),
+                cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 1)
+    cv2.putText(image, title, (margin, 30), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (0, 0, 0), 1)
+    if not cv2.imwrite(str(path), image):
+        raise InputError(f"could not write the histogram to {path}")
+
+
+def evaluate_on_objects(
+    model: str, objects: str, *, n_sets: int = 10, n_arms: int = 100, max_poses: int | None = None,
+    seed: int = 0, workers: int = 1, progress: bool = True, histogram: str | None = None,
+) -> ObjectsReport:
+    """Score ``model`` (a weights file) on every stable pose of ``objects``."""
+    if not Path(model).is_file():
+        raise InputError(f"weights file {model} does not exist; train one with `tslp prior train`")
+    poses, skipped = score_poses(
+        objects, prior=f"gqcnn:model_path={model}", n_sets=n_sets, n_arms=n_arms, max_poses=max_poses,
+        seed=seed, workers=workers, progress=progress,
+    )
+    scored = [p for p in poses if not p.error]
+    if not scored:
+        raise InputError(f"no pose of {objects} gave {n_arms} grasps; ask for fewer --arms")
+    q = np.concatenate([p.prior.ravel() for p in scored])
+    p = np.concatenate([s.truth.ravel() for s in scored])
+    report = ObjectsReport(model, objects, poses, [(s.object_id, s.reason) for s in skipped], score_predictions(q, p))
+    if histogram is not None:
+        counts, edges = report.histogram()
+        m = report.mismatch
+        draw_histogram(counts, edges, histogram,
+                       f"{objects}: {len(m)} poses, mean M = {m.mean():.3f}, median {np.median(m):.3f}")
+    return report

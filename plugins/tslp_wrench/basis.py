@@ -1,0 +1,73 @@
+"""Soft-finger contact wrenches: the columns of the grasp map for two jaw contacts.
+
+Dex-Net's model (``PointGraspMetrics3D.grasp_matrix`` and ``Contact3D.friction_cone`` in
+BerkeleyAutomation/dex-net): each contact can push along its inward normal ``n`` with friction, the
+cone approximated by 8 edges ``n + mu * (cos t_j * t1 + sin t_j * t2)``, t_j = 2 pi j / 8, so that
+every edge has unit normal component and the sum of a contact's edge coefficients is its normal
+force; a soft finger adds a pure twist ``+-gamma * n`` about the normal. A force ``f`` at ``c``
+gives the wrench ``[f; (c - com) x f / torque_length]``: torques are taken about the centre of mass
+and divided by a length so that they are commensurate with forces (Dex-Net's ``torque_scaling``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tslp_core.types import FloatArray
+
+N_CONE_EDGES = 8
+COLUMNS_PER_CONTACT = N_CONE_EDGES + 2
+
+
+def tangent_frames(normals: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Two unit tangents (t1, t2) per normal, right-handed with it; t1 is horizontal whenever the
+    normal is not vertical, so that one cone edge points straight up and one straight down."""
+    up = np.broadcast_to([0.0, 0.0, 1.0], normals.shape)
+    side = np.broadcast_to([1.0, 0.0, 0.0], normals.shape)
+    helper = np.where((np.abs(normals[..., 2]) > 0.99)[..., None], side, up)
+    t1 = np.cross(helper, normals)
+    t1 /= np.linalg.norm(t1, axis=-1, keepdims=True)
+    return t1, np.cross(normals, t1)
+
+
+def contact_wrench_basis(
+    points: FloatArray,
+    inward_normals: FloatArray,
+    center_of_mass: FloatArray,
+    friction: FloatArray,
+    torsion: FloatArray,
+    torque_length: FloatArray | float,
+) -> FloatArray:
+    """Wrench basis (M, 6, C * 10) of M grasps with C contacts each.
+
+    ``points`` and ``inward_normals`` are (M, C, 3); ``friction`` (mu) and ``torsion`` (gamma, the
+    twisting moment per newton of normal force, in metres) are (M,); ``center_of_mass`` is (3,)
+    or (M, 3) and ``torque_length`` a number or (M,). Per contact the columns are its 8 cone
+    edges, then the twists ``+gamma n`` and ``-gamma n``.
+    """
+    m, c, _ = points.shape
+    t1, t2 = tangent_frames(inward_normals)
+    angles = 2.0 * np.pi * np.arange(N_CONE_EDGES) / N_CONE_EDGES
+    tangential = np.cos(angles)[:, None] * t1[:, :, None, :] + np.sin(angles)[:, None] * t2[:, :, None, :]
+    forces = inward_normals[:, :, None, :] + friction[:, None, None, None] * tangential  # (M, C, 8, 3)
+    arms = (points - np.reshape(center_of_mass, (-1, 1, 3)))[:, :, None, :]
+    length = np.reshape(torque_length, (-1, 1, 1))
+    torques = np.cross(arms, forces) / length[..., None]
+    twist = (torsion[:, None, None] / length) * inward_normals  # (M, C, 3)
+    basis = np.zeros((m, c, COLUMNS_PER_CONTACT, 6))
+    basis[:, :, :N_CONE_EDGES, :3] = forces
+    basis[:, :, :N_CONE_EDGES, 3:] = torques
+    basis[:, :, N_CONE_EDGES, 3:] = twist
+    basis[:, :, N_CONE_EDGES + 1, 3:] = -twist
+    return basis.reshape(m, c * COLUMNS_PER_CONTACT, 6).transpose(0, 2, 1)
+
+
+def closing_within_cone(closing: FloatArray, inward_normals: FloatArray, friction: FloatArray) -> FloatArray:
+    """(M,) bool: at every contact the jaw's closing direction lies inside the friction cone.
+
+    Dex-Net's ``Contact3D.friction_cone`` refuses a contact where the tangential part of the
+    closing direction exceeds mu times its normal part ("contact would slip"): the squeeze itself
+    would make the jaw slide off.
+    """
+    cos = np.einsum("mcj,mcj->mc", closing, inward_normals)
+    return np.all(cos * np.sqrt(1.0 + friction[:, None] ** 2) >= 1.0 - 1e-12, axis=1)

@@ -1,0 +1,83 @@
+"""Many object poses: which (object, pose) pairs a selection names, and a pool to work through them.
+
+Dataset generation, prior evaluation and the benchmark all walk the stable poses of a split of
+objects; this module is that walk, so each of them only says what to do with one pose.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from typing import TypeVar
+
+from tslp_core.errors import InputError
+from tslp_core.plugins import Registry
+from tslp_core.progress import progress_bar
+from tslp_core.scene import object_poses
+from tslp_core.world import list_objects, load_object
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+
+@dataclass(frozen=True)
+class PoseTask:
+    """One stable pose of one object."""
+
+    object_id: str
+    pose_index: int
+    probability: float
+
+
+@dataclass(frozen=True)
+class SkippedObject:
+    """An object of the selection that cannot be used, and why (an unloadable mesh, say)."""
+
+    object_id: str
+    reason: str
+
+
+def pose_tasks(
+    selection: str | Sequence[str], *, max_poses: int | None = None, registry: Registry | None = None
+) -> tuple[list[PoseTask], list[SkippedObject]]:
+    """The stable poses of every object a selection names, most probable first per object.
+
+    ``selection`` is ``SOURCE:SPLIT`` (``random-urdfs:test``), ``SOURCE``, or a list of object ids.
+    Objects that fail to load are returned as skipped, with the reason, rather than stopping
+    the sweep.
+    """
+    object_ids = list_objects(selection, registry) if isinstance(selection, str) else list(selection)
+    if not object_ids:
+        raise InputError(f"{selection!r} names no objects; list them with `tslp objects`")
+    tasks, skipped = [], []
+    for object_id in object_ids:
+        try:
+            poses = object_poses(load_object(object_id, registry))
+        except InputError as exc:
+            skipped.append(SkippedObject(object_id, str(exc)))
+            continue
+        tasks += [PoseTask(object_id, p.index, p.probability) for p in poses[:max_poses]]
+    return tasks, skipped
+
+
+def map_tasks(
+    function: Callable[[T], R], tasks: Sequence[T], *, workers: int = 1, progress: bool = True, unit: str = "poses"
+) -> Iterator[R]:
+    """``function`` over ``tasks`` in order, in this process or a pool, with a progress bar.
+
+    ``function`` must be picklable (a module-level function or a partial of one) when
+    ``workers`` > 1. Results come back in task order as they are ready.
+    """
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InputError(f"workers must be an integer >= 1, got {workers!r}")
+    with progress_bar(len(tasks), unit, enabled=progress) as bar:
+        if workers == 1:
+            for task in tasks:
+                yield function(task)
+                bar.update()
+            return
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            for result in pool.map(function, tasks, chunksize=1):
+                yield result
+                bar.update()
