@@ -300,10 +300,11 @@ def test_weights_round_trip_and_errors(tmp_path):
         GQCNNPrior(tmp_path / "nope.pt")
 
 
-@pytest.mark.skipif(default_weights_path().is_file(), reason="weights are shipped")
-def test_prior_without_shipped_weights_says_how_to_train():
-    with pytest.raises(InputError, match="tslp prior train"):
-        GQCNNPrior()
+def test_shipped_weights_load_safely_and_are_small():
+    path = default_weights_path()
+    assert path.stat().st_size <= 5 * 1024 * 1024
+    prior = GQCNNPrior()
+    assert prior.metadata["n_train"] > 100_000 and prior.crop.size == 32
 
 
 def test_registration_and_lazy_torch():

@@ -7,30 +7,12 @@ import pytest
 import trimesh
 
 from tslp_core.errors import InputError
-from tslp_core.types import ParallelJawGrasps, PlacedObject, SuctionGrasps
+from tslp_core.types import ParallelJawGrasps, SuctionGrasps
 from tslp_grippers import tslp_register_grippers
 from tslp_grippers.parallel_jaw import ParallelJawGripper, baxter, preset, robotiq_85, yumi
 
-DOWN = np.array([0.0, 0.0, -1.0])
+from scenes import DOWN, box, on_table as placed, top_down as grasps
 
-
-def placed(mesh: trimesh.Trimesh, mass: float = 0.2) -> PlacedObject:
-    """The mesh moved so that it rests on the table z = 0."""
-    mesh = mesh.copy()
-    mesh.apply_translation([0.0, 0.0, -mesh.bounds[0, 2]])
-    return PlacedObject("test", mesh, mass, center_of_mass=mesh.center_mass, table_z=0.0)
-
-
-def box(extents=(0.03, 0.08, 0.05)) -> PlacedObject:
-    return placed(trimesh.creation.box(extents=extents))
-
-
-def grasps(centers, axes, opening=0.05) -> ParallelJawGrasps:
-    centers = np.atleast_2d(np.asarray(centers, dtype=float))
-    axes = np.atleast_2d(np.asarray(axes, dtype=float))
-    axes = axes / np.linalg.norm(axes, axis=1, keepdims=True)
-    n = len(centers)
-    return ParallelJawGrasps(centers, axes, np.tile(DOWN, (n, 1)), np.full(n, opening))
 
 
 def test_presets_carry_dex_net_parameters():

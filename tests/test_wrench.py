@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import trimesh
 
 from tslp_core.errors import InputError
-from tslp_core.types import ParallelJawGrasps, PlacedObject, SuctionGrasps
+from tslp_core.types import SuctionGrasps
 from tslp_grippers.parallel_jaw import yumi
 from tslp_wrench import tslp_register_oracles
 from tslp_wrench.certificate import jaw_candidates
@@ -16,22 +15,9 @@ from tslp_wrench.perturb import perturbed_trials, rotation_matrices
 from tslp_wrench.problems import GRAVITY_TARGET
 from tslp_wrench.solver import candidate_residuals, wrench_in_span
 
-DOWN = np.array([0.0, 0.0, -1.0])
+from scenes import DOWN, box, top_down as grasps
+
 X = [1.0, 0.0, 0.0]
-
-
-def box(extents=(0.03, 0.08, 0.05), mass: float = 0.2) -> PlacedObject:
-    mesh = trimesh.creation.box(extents=extents)
-    mesh.apply_translation([0.0, 0.0, extents[2] / 2.0])
-    return PlacedObject("box", mesh, mass, center_of_mass=mesh.center_mass, table_z=0.0)
-
-
-def grasps(centers, axes, opening=0.05) -> ParallelJawGrasps:
-    centers = np.atleast_2d(np.asarray(centers, dtype=float))
-    axes = np.atleast_2d(np.asarray(axes, dtype=float))
-    axes = axes / np.linalg.norm(axes, axis=1, keepdims=True)
-    n = len(centers)
-    return ParallelJawGrasps(centers, axes, np.tile(DOWN, (n, 1)), np.full(n, opening))
 
 
 def oracle(**settings) -> RobustWrenchOracle:

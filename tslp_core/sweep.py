@@ -43,10 +43,13 @@ def pose_tasks(
 ) -> tuple[list[PoseTask], list[SkippedObject]]:
     """The stable poses of every object a selection names, most probable first per object.
 
-    ``selection`` is ``SOURCE:SPLIT`` (``random-urdfs:test``), ``SOURCE``, or a list of object ids.
+    ``selection`` is ``SOURCE:SPLIT`` (``random-urdfs:test``), ``SOURCE``, or object ids (a list,
+    or one string of comma-separated ids such as ``random-urdfs/001,random-urdfs/002``).
     Objects that fail to load are returned as skipped, with the reason, rather than stopping
     the sweep.
     """
+    if isinstance(selection, str) and "/" in selection:
+        selection = [part.strip() for part in selection.split(",") if part.strip()]
     object_ids = list_objects(selection, registry) if isinstance(selection, str) else list(selection)
     if not object_ids:
         raise InputError(f"{selection!r} names no objects; list them with `tslp objects`")

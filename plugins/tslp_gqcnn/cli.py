@@ -70,8 +70,11 @@ def train_command(dataset_dir: str, out_path: str, epochs: int, batch_size: int,
     from tslp_gqcnn.metrics import format_metrics
     from tslp_gqcnn.train import train
 
+    def log_epoch(epoch: int, train_loss: float, val_loss: float) -> None:
+        click.echo(f"epoch {epoch}: train loss {train_loss:.4f}, validation loss {val_loss:.4f}", err=True)
+
     report = train(dataset_dir, out_path, epochs=epochs, batch_size=batch_size, lr=lr, seed=seed,
-                   patience=patience, progress=not as_json)
+                   patience=patience, progress=not as_json, on_epoch=log_epoch)
     if as_json:
         click.echo(json.dumps(asdict(report), indent=2))
         return

@@ -16,6 +16,8 @@ mirror image of the object, which resists the mirrored wrenches just as well) wi
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import math
 import os
 import time
@@ -66,11 +68,13 @@ def train(
     patience: int = 5,
     noise_std: float = 0.001,
     progress: bool = True,
+    on_epoch: Callable[[int, float, float], None] | None = None,
 ) -> TrainReport:
     """Train a GQ-CNN on the shards in ``dataset_dir`` and save the best weights to ``out_path``.
 
     Deterministic for a given seed (one ``torch.Generator`` draws the initial weights, the batch
-    order and the augmentation; torch runs on THREADS threads).
+    order and the augmentation; torch runs on THREADS threads). ``on_epoch(epoch, train_loss,
+    val_loss)`` is called after every epoch, for logs where no progress bar shows.
     """
     if epochs < 1 or batch_size < 1 or patience < 1:
         raise InputError(f"epochs, batch size and patience must be >= 1, got {epochs}, {batch_size}, {patience}")
@@ -119,6 +123,8 @@ def train(
         train_losses.append(total / len(train_set))
         val_losses.append(log_loss(predict(model, val_set.crops, val_set.depths), val_set.p))
         bar.set_postfix(epoch=epoch, train=f"{train_losses[-1]:.4f}", val=f"{val_losses[-1]:.4f}")
+        if on_epoch is not None:
+            on_epoch(epoch, train_losses[-1], val_losses[-1])
         if val_losses[-1] < best_loss:
             best_loss, best_epoch = val_losses[-1], epoch
             save_model(model, out_path, train_set.crop, {**metadata, "epoch": epoch, "val_loss": best_loss})
