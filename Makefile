@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 explore: $(STAMP)
-	$(BIN)/tslp bandit examples/arms/demo.npz
+	$(BIN)/tslp explore --sampler antipodal --prior gqcnn
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

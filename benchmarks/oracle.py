@@ -144,7 +144,7 @@ def pipeline_part(args: argparse.Namespace) -> dict[str, float]:
 
     gripper = build("gripper", "yumi")
     sampler = build("sampler", "antipodal", gripper)
-    oracle = build("oracle", "wrench", gripper, n_trials=args.trials)
+    oracle = build("oracle", f"wrench:n_trials={args.trials}", gripper)
     seconds = []
     for object_id in list_objects("random-urdfs:test")[: args.pipeline_poses]:
         placed = place_object(load_object(object_id), 0)  # loading and stable poses are not timed

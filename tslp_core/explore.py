@@ -29,7 +29,7 @@ from tslp_core.types import ArmSet, FloatArray, Observation, PlacedObject
 from tslp_core.world import load_object
 
 PAPER_POLICIES = ("greedy", "ts-uniform", "tslp-5", "tslp-10", "tslp-50", "tslp-100", "oracle")
-DEFAULT_OBJECT = "random-urdfs/010"
+DEFAULT_OBJECT = "random-urdfs/990"
 """The default object: a test-split object (never seen by the shipped GQ-CNN) in whose most
 probable pose the network's prior is visibly imperfect (see the README)."""
 

@@ -1,0 +1,91 @@
+"""``tslp explore`` end to end: the summary, the recording it leaves, and its errors."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from tslp_core.cli import cli
+from tslp_core.explore import PAPER_POLICIES
+from tslp_rerun.reader import read_recording
+
+SMALL = ("--arm-sets", "1", "--runs", "2", "--arms", "30")
+
+
+def invoke(*args):
+    return CliRunner().invoke(cli, ["explore", *map(str, args)])
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory):
+    path = tmp_path_factory.mktemp("explore") / "run.rrd"
+    result = invoke(*SMALL, "--seed", "3", "--out", path)
+    assert result.exit_code == 0, result.output
+    return path, result.output
+
+
+def test_summary_lists_every_policy_and_how_to_open_the_recording(recording):
+    path, output = recording
+    for name in PAPER_POLICIES:
+        assert f"\n{name} " in output
+    assert "prior mismatch M = " in output
+    assert f"rerun {path}" in output
+
+
+def test_recording_holds_the_experiment(recording):
+    path, _ = recording
+    summary = read_recording(path)
+    assert summary.finished and summary.seed == 3 and summary.command == "explore"
+    assert set(summary.policies) == set(PAPER_POLICIES)
+    assert summary.plugins["gqcnn"].startswith("tslp ") and summary.plugins["rerun"].startswith("tslp ")
+    (arm_set,) = summary.arm_sets
+    assert arm_set.depth_shape == (386, 516)
+    assert arm_set.whiskers and all(count == 30 for count in arm_set.whiskers.values())
+    for name in PAPER_POLICIES:
+        assert len(summary.curves[name].steps) == 51
+        assert arm_set.posterior_evaluations[name] == 51
+    assert summary.scores["oracle"]["mean"] >= summary.scores["greedy"]["mean"]
+
+
+def test_rerun_verifies_the_file(recording):
+    rerun = Path(sys.executable).with_name("rerun")  # installed beside python by rerun-sdk
+    if not rerun.exists():
+        pytest.fail(f"the rerun command is missing at {rerun}: rerun-sdk is a dependency")
+    path, _ = recording
+    done = subprocess.run([rerun, "rrd", "verify", str(path)], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+
+
+def test_same_seed_same_summary():
+    first = invoke(*SMALL, "--steps", "60", "--no-record")
+    second = invoke(*SMALL, "--steps", "60", "--no-record")
+    assert first.exit_code == 0, first.output
+    assert first.output == second.output
+
+
+def test_unknown_plugin_lists_the_choices():
+    result = invoke("--sampler", "antipodl", "--no-record")
+    assert result.exit_code == 2
+    assert "unknown sampler 'antipodl'" in result.output and "Did you mean 'antipodal'" in result.output
+
+
+def test_unknown_object_says_how_to_list_objects():
+    result = invoke("--object", "random-urdfs/1234", "--no-record")
+    assert result.exit_code == 2 and "tslp objects random-urdfs" in result.output.splitlines()[-1]
+
+
+def test_unwritable_output_folder_fails_before_any_work(tmp_path):
+    result = invoke("--out", tmp_path / "missing" / "run.rrd")
+    assert result.exit_code == 2 and "does not exist" in result.output
+    assert "Traceback" not in result.output
+    result = invoke("--out", tmp_path / "run.txt")
+    assert result.exit_code == 2 and "ending in .rrd" in result.output
+
+
+def test_too_many_arms_suggests_fewer_arms_or_another_pose():
+    result = invoke("--arms", "3000", "--arm-sets", "1", "--no-record")
+    assert result.exit_code == 2
+    message = result.output.splitlines()[-1]
+    assert "try fewer --arms or another --pose" in message and "of the 3000 asked for" in message
