@@ -6,6 +6,7 @@ objects; this module is that walk, so each of them only says what to do with one
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -64,6 +65,14 @@ def pose_tasks(
     return tasks, skipped
 
 
+def _one_thread_each() -> None:
+    """Pool workers share the cores: each runs torch on one thread (two workers with two torch
+    threads each ran a GQ-CNN sweep 2.6 times slower than one worker)."""
+    torch = sys.modules.get("torch")
+    if torch is not None:
+        torch.set_num_threads(1)
+
+
 def map_tasks(
     function: Callable[[T], R], tasks: Sequence[T], *, workers: int = 1, progress: bool = True, unit: str = "poses"
 ) -> Iterator[R]:
@@ -80,7 +89,7 @@ def map_tasks(
                 yield function(task)
                 bar.update()
             return
-        with ProcessPoolExecutor(max_workers=workers) as pool:
+        with ProcessPoolExecutor(max_workers=workers, initializer=_one_thread_each) as pool:
             for result in pool.map(function, tasks, chunksize=1):
                 yield result
                 bar.update()
