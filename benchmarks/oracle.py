@@ -16,7 +16,6 @@ Medians over ``--repeats``. Last line: ``oracle key=value ...``.
 from __future__ import annotations
 
 import argparse
-import statistics
 import time
 from collections.abc import Callable
 
@@ -31,6 +30,7 @@ from tslp_wrench.perturb import perturbed_trials
 from tslp_wrench.problems import GRAVITY_TARGET, WrenchProblems
 from tslp_wrench.reference import cvxopt_residuals
 from tslp_wrench.solver import wrench_in_span
+from timing import median_seconds
 
 TOLERANCE = 0.01
 
@@ -87,15 +87,6 @@ def wrench_problems(n_grasps: int, n_trials: int, seed: int) -> list[WrenchProbl
     return batches
 
 
-def timed(work: Callable[[], object], repeats: int) -> float:
-    """Median wall time of ``work`` over ``repeats`` calls, in seconds."""
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        work()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
-
 
 def solver_part(args: argparse.Namespace) -> dict[str, float]:
     """Part (a): batched decision versus the cvxopt loop on identical wrench bases."""
@@ -103,8 +94,8 @@ def solver_part(args: argparse.Namespace) -> dict[str, float]:
     problems = WrenchProblems.concatenate(parts)
     basis = problems.basis()
     decisions = problems.decide(TOLERANCE, basis).resists
-    batched_s = timed(lambda: problems.decide(TOLERANCE, basis), args.repeats)
-    plain_s = timed(lambda: wrench_in_span(basis, GRAVITY_TARGET, 2, TOLERANCE), args.repeats)
+    batched_s = median_seconds(lambda: problems.decide(TOLERANCE, basis), args.repeats, warm_up=False)
+    plain_s = median_seconds(lambda: wrench_in_span(basis, GRAVITY_TARGET, 2, TOLERANCE), args.repeats, warm_up=False)
 
     # the same number of problems from every shape, for cvxopt
     starts = np.cumsum([0] + [len(p) for p in parts])
@@ -112,12 +103,12 @@ def solver_part(args: argparse.Namespace) -> dict[str, float]:
     rng = np.random.default_rng(args.seed)
     subset = np.concatenate([lo + rng.permutation(hi - lo)[:per_shape] for lo, hi in zip(starts[:-1], starts[1:])])
     reference = cvxopt_residuals(basis[subset], GRAVITY_TARGET, 2) <= TOLERANCE
-    cvxopt_s = timed(lambda: cvxopt_residuals(basis[subset], GRAVITY_TARGET, 2), args.cvxopt_repeats)
+    cvxopt_s = median_seconds(lambda: cvxopt_residuals(basis[subset], GRAVITY_TARGET, 2), args.cvxopt_repeats, warm_up=False)
 
     box = on_table("box", trimesh.creation.box(extents=(0.03, 0.08, 0.05)), 0.2)
     box_grasps = random_grasps(box, 1000, np.random.default_rng(args.seed))
     oracle = RobustWrenchOracle(yumi())
-    oracle_s = timed(lambda: oracle.quality(box, box_grasps, seed=args.seed), args.repeats)
+    oracle_s = median_seconds(lambda: oracle.quality(box, box_grasps, seed=args.seed), args.repeats, warm_up=False)
 
     batched_rate = len(problems) / batched_s
     cvxopt_rate = len(subset) / cvxopt_s

@@ -17,9 +17,7 @@ Last line: ``prior key=value ...``.
 from __future__ import annotations
 
 import argparse
-import statistics
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
@@ -30,16 +28,8 @@ from tslp_gqcnn.network import GQCNN, parameter_count, predict
 from tslp_gqcnn.prior import GQCNNPrior, default_weights_path
 from tslp_gqcnn.synthetic import box_grasps, box_observation, random_box
 from tslp_gqcnn.checkpoint import save_model
+from timing import median_seconds
 
-
-def median_seconds(func, repeats: int) -> float:
-    func()  # warm-up
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        func()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
 
 
 def random_weights(directory: Path) -> Path:

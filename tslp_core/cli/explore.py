@@ -11,6 +11,7 @@ import click
 
 from tslp_core.bandit import EvaluationProtocol
 from tslp_core.cli.base import ComponentChoice, cli, protocol_options
+from tslp_core.cli.world import source_params
 from tslp_core.explore import DEFAULT_OBJECT, ExploreResult, explore
 
 
@@ -82,8 +83,6 @@ def explore_command(object_ref: str, pose: int, scale: float | None, gripper: st
     Prints per policy the score (mean +- 95 % CI), the arm it settled on and its true p, and the
     prior mismatch M; writes a rerun recording of the whole experiment.
     """
-    from tslp_core.cli.world import source_params
-
     record = None if no_record else (out or default_recording(object_ref, pose, seed))
     result = explore(
         object_ref, pose=pose, gripper=gripper, sampler=sampler, prior=prior, oracle=oracle, policies=policies,
