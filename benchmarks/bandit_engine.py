@@ -1,9 +1,11 @@
 """Speed of the vectorised rollout engine, as ratios against baselines measured in the same run.
 
-(a) Beta throughput: the engine's Beta draws per second while running Thompson sampling under
-    the full protocol (K arms, R runs, 500 steps, 51 evaluations x 100 actions), divided by the
-    throughput of raw ``numpy.random.Generator.beta`` on the same array shapes. 1.0 means the
-    engine costs nothing beyond its random numbers. Goal: >= 0.8.
+(a) Beta throughput: the Beta draws the full protocol calls for under Thompson sampling (K arms,
+    R runs, 500 steps, 51 evaluations x 100 actions: one draw per arm per action), per second of
+    the engine, divided by the throughput of raw ``numpy.random.Generator.beta`` drawing all of
+    them on the same array shapes. 1.0 means the engine costs no more than drawing every sample.
+    The engine's evaluations draw fewer samples than that, exactly
+    (:mod:`tslp_core.beta_argmax`), so the ratio can exceed 1. Goal: >= 0.8.
 (b) Speed-up over a per-run scalar Python loop written the way SMPyBandits writes its policies
     (one posterior object per arm, an index computed arm by arm, random tie-breaking with
     ``choice``), same protocol. The loop runs a few runs and its time is scaled to R runs.
@@ -72,9 +74,13 @@ def scalar_rollout(q: np.ndarray, p: np.ndarray, strength: float, protocol: Eval
     return total * protocol.scale
 
 
+RAW_DRAWS_PER_CHUNK = 1_000_000
+"""Evaluation draws for the raw baseline are made (R, chunk, K) at a time to bound memory."""
+
+
 def raw_beta_seconds(alpha: np.ndarray, beta: np.ndarray, protocol: EvaluationProtocol,
                      chunk: int, rng: np.random.Generator) -> float:
-    """Time only the Beta draws the engine makes, on the same shapes and parameters."""
+    """Time drawing every Beta sample the protocol calls for, with numpy, on the engine's shapes."""
     runs, arms = alpha.shape
     start = time.perf_counter()
     for _ in range(protocol.steps):
@@ -103,9 +109,7 @@ def main() -> None:
     unit = RolloutUnit(0, f"ts:S={args.strength}", q, p)
     draws = args.runs * args.arms * (protocol.steps + len(protocol.eval_steps) * protocol.eval_samples)
 
-    from tslp_policies.thompson import _DRAWS_PER_CHUNK
-
-    chunk = max(1, min(protocol.eval_samples, _DRAWS_PER_CHUNK // (args.runs * args.arms)))
+    chunk = max(1, min(protocol.eval_samples, RAW_DRAWS_PER_CHUNK // (args.runs * args.arms)))
     alpha = np.repeat((args.strength * np.clip(q, 0.01, 0.99))[None, :], args.runs, axis=0)
     beta = np.repeat((args.strength * (1 - np.clip(q, 0.01, 0.99)))[None, :], args.runs, axis=0)
 
@@ -126,7 +130,7 @@ def main() -> None:
     engine_s, raw_s, loop_s = (statistics.median(x) for x in (engine, raw, loop))
     print(
         f"bandit_engine K={args.arms} R={args.runs} steps={protocol.steps} evals={len(protocol.eval_steps)} "
-        f"engine_s={engine_s:.2f} engine_beta_per_s={draws / engine_s:.3e} raw_beta_per_s={draws / raw_s:.3e} "
+        f"engine_s={engine_s:.2f} protocol_beta_per_s={draws / engine_s:.3e} raw_beta_per_s={draws / raw_s:.3e} "
         f"beta_throughput_ratio={raw_s / engine_s:.3f} scalar_loop_s={loop_s:.1f} speedup={loop_s / engine_s:.1f}"
     )
 
