@@ -13,6 +13,7 @@ from tslp_wrench.certificate import jaw_candidates
 from tslp_wrench.oracle import RobustWrenchOracle
 from tslp_wrench.perturb import perturbed_trials, rotation_matrices
 from tslp_wrench.problems import GRAVITY_TARGET
+from tslp_wrench.basis import tangent_frames
 from tslp_wrench.solver import candidate_residuals, wrench_in_span
 
 from scenes import DOWN, box, top_down as grasps
@@ -149,6 +150,18 @@ def test_geometric_candidates_only_ever_prove_true_resistance():
         residuals = candidate_residuals(basis, GRAVITY_TARGET, 2, candidates)
         assert np.all(residuals[found] < 1e-9)  # every candidate balances gravity exactly
         assert np.all(wrench_in_span(basis, GRAVITY_TARGET, 2, 0.01).resists[found])
+
+
+def test_tangent_frames_with_coordinates_first_match_the_default_layout():
+    rng = np.random.default_rng(4)
+    normals = np.concatenate([rng.normal(size=(50, 3)), [[0.0, 0.1, -1.0], [0.0, 0.0, 1.0]]])
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    t1, t2 = tangent_frames(normals)
+    first = tangent_frames(normals.T.copy(), axis=0)
+    np.testing.assert_array_equal(first[0].T, t1)
+    np.testing.assert_array_equal(first[1].T, t2)
+    np.testing.assert_allclose(np.cross(t1, t2), normals, atol=1e-12)  # right-handed
+    assert np.all(np.abs(t1[np.abs(normals[:, 2]) <= 0.99, 2]) < 1e-15)  # horizontal unless the normal is vertical
 
 
 def test_the_oracle_is_registered_and_takes_the_gripper_first():

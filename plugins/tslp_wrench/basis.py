@@ -19,15 +19,16 @@ N_CONE_EDGES = 8
 COLUMNS_PER_CONTACT = N_CONE_EDGES + 2
 
 
-def tangent_frames(normals: FloatArray) -> tuple[FloatArray, FloatArray]:
+def tangent_frames(normals: FloatArray, axis: int = -1) -> tuple[FloatArray, FloatArray]:
     """Two unit tangents (t1, t2) per normal, right-handed with it; t1 is horizontal whenever the
-    normal is not vertical, so that one cone edge points straight up and one straight down."""
-    up = np.broadcast_to([0.0, 0.0, 1.0], normals.shape)
-    side = np.broadcast_to([1.0, 0.0, 0.0], normals.shape)
-    helper = np.where((np.abs(normals[..., 2]) > 0.99)[..., None], side, up)
-    t1 = np.cross(helper, normals)
-    t1 /= np.linalg.norm(t1, axis=-1, keepdims=True)
-    return t1, np.cross(normals, t1)
+    normal is not vertical, so that one cone edge points straight up and one straight down. The
+    coordinates lie along ``axis``, in the normals and the tangents."""
+    x, y, z = np.moveaxis(normals, axis, 0)
+    # helper x normal, the helper being the vertical (0, 0, 1), or (1, 0, 0) for a vertical normal
+    vertical = np.abs(z) > 0.99
+    t1 = np.stack([np.where(vertical, 0.0, -y), np.where(vertical, -z, x), np.where(vertical, y, 0.0)], axis=axis)
+    t1 /= np.linalg.norm(t1, axis=axis, keepdims=True)
+    return t1, np.cross(normals, t1, axis=axis)
 
 
 def contact_wrench_basis(

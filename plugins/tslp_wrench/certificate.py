@@ -43,29 +43,35 @@ _FACETS = np.stack([np.cos(_FACET_ANGLES), np.sin(_FACET_ANGLES)])  # (2, 8) out
 
 
 def _octagon_weights(w: FloatArray) -> FloatArray:
-    """Convex weights (..., 8) over the unit vectors at angles 2 pi j / 8 that average to w
-    (..., 2), for w inside their octagon: two adjacent vertices plus the uniform remainder."""
+    """Convex weights (8, ...) over the unit vectors at angles 2 pi j / 8 that average to w
+    (2, ...), for w inside their octagon: two adjacent vertices plus the uniform remainder."""
     sector = 2.0 * _HALF_SECTOR
-    angle = np.mod(np.arctan2(w[..., 1], w[..., 0]), 2.0 * np.pi)
+    angle = np.mod(np.arctan2(w[1], w[0]), 2.0 * np.pi)
     j = np.minimum((angle // sector).astype(int), N_CONE_EDGES - 1)
     a0, a1 = j * sector, (j + 1) * sector
     det = np.sin(sector)
-    first = (w[..., 0] * np.sin(a1) - w[..., 1] * np.cos(a1)) / det
-    second = (w[..., 1] * np.cos(a0) - w[..., 0] * np.sin(a0)) / det
-    weights = np.repeat(((1.0 - first - second) / N_CONE_EDGES)[..., None], N_CONE_EDGES, axis=-1)
-    np.put_along_axis(weights, j[..., None], np.take_along_axis(weights, j[..., None], -1) + first[..., None], -1)
-    nxt = ((j + 1) % N_CONE_EDGES)[..., None]
-    np.put_along_axis(weights, nxt, np.take_along_axis(weights, nxt, -1) + second[..., None], -1)
-    return weights
+    first = (w[0] * np.sin(a1) - w[1] * np.cos(a1)) / det
+    second = (w[1] * np.cos(a0) - w[0] * np.sin(a0)) / det
+    remainder = (1.0 - first - second) / N_CONE_EDGES
+    vertex = np.arange(N_CONE_EDGES).reshape(-1, *(1,) * j.ndim)
+    weights = np.where(vertex == j, remainder + first, remainder)
+    return np.where(vertex == (j + 1) % N_CONE_EDGES, weights + second, weights)
 
 
 def _constraints(local: FloatArray, friction: FloatArray) -> FloatArray:
-    """Values (M, 2, 10) that must be <= 0 (pyramid facets, -N) or <= 1 - |tau| (N) of forces
-    given in contact coordinates (M, 2, 3) = (normal, t1, t2)."""
-    m = len(local)
-    tangential = (local[..., 1:].reshape(-1, 2) @ _FACETS).reshape(m, 2, N_CONE_EDGES)
-    facets = tangential - (friction * np.cos(_HALF_SECTOR))[:, None, None] * local[..., :1]
-    return np.concatenate([facets, -local[..., :1], local[..., :1]], axis=2)
+    """Values (10, 2, M) that must be <= 0 (pyramid facets, -N) or <= 1 - |tau| (N) of forces
+    given in contact coordinates (3, 2, M) = (normal, t1, t2)."""
+    values = np.empty((N_CONE_EDGES + 2, *local.shape[1:]))
+    values[:N_CONE_EDGES] = (_FACETS.T @ local[1:].reshape(2, -1)).reshape(N_CONE_EDGES, *local.shape[1:])
+    values[:N_CONE_EDGES] -= friction * np.cos(_HALF_SECTOR) * local[0]
+    values[N_CONE_EDGES] = -local[0]
+    values[N_CONE_EDGES + 1] = local[0]
+    return values
+
+
+def _local(frame: FloatArray, forces: FloatArray) -> FloatArray:
+    """Forces (3, 2, M) in the contact coordinates of ``frame`` (3 rows, 3, 2, M)."""
+    return frame[:, 0] * forces[0] + frame[:, 1] * forces[1] + frame[:, 2] * forces[2]
 
 
 def jaw_candidates(
@@ -79,56 +85,58 @@ def jaw_candidates(
     """Candidate basis coefficients (M, 20) that balance ``load`` (the weight over the force
     limit, a number or (M,)) for M two-contact grasps about their ``center_of_mass`` ((3,) or
     (M, 3)); rows without a feasible squeeze are NaN."""
+    # Computed with coordinates first, (3, 2, M) per contact and (3, M) per grasp, so that every
+    # operation and reduction runs over the M grasps at once.
     m = len(points)
-    n = inward_normals
-    t1, t2 = tangent_frames(n)
-    frame = np.stack([n, t1, t2], axis=2)  # (M, 2, 3, 3): rows n, t1, t2
-    c0 = points[:, 0]
-    d = points[:, 1] - c0
-    length2 = np.einsum("mj,mj->m", d, d)
-    along = np.einsum("mcj,mj->mc", n, d) / np.sqrt(np.maximum(length2, 1e-300))[:, None]  # n_i . e
-    usable = (length2 > 1e-12) & (torsion > 0.0) & (friction > 0.0) & np.all(np.abs(along) > 0.1, axis=1)
+    n = np.ascontiguousarray(inward_normals.transpose(2, 1, 0))
+    frame = np.stack([n, *tangent_frames(n, axis=0)])  # rows n, t1, t2
+    c0 = points[:, 0].T
+    d = points[:, 1].T - c0
+    length2 = np.einsum("jm,jm->m", d, d)
+    along = np.einsum("jcm,jm->cm", n, d) / np.sqrt(np.maximum(length2, 1e-300))  # n_i . e
+    usable = (length2 > 1e-12) & (torsion > 0.0) & (friction > 0.0) & np.all(np.abs(along) > 0.1, axis=0)
     length2 = np.where(usable, length2, 1.0)
-    along = np.where(usable[:, None], along, 1.0)
+    along = np.where(usable, along, 1.0)
     gamma = np.where(usable, torsion, 1.0)
-    e = d / np.sqrt(length2)[:, None]
-    g = np.zeros((m, 3))
-    g[:, 2] = load
-    k_load = -np.cross(c0 - np.reshape(center_of_mass, (-1, 3)), g)
-    needed = np.einsum("mj,mj->m", k_load, e) / gamma  # tau0 n0.e + tau1 n1.e must equal this
+    e = d / np.sqrt(length2)
+    g = np.zeros((3, m))
+    g[2] = load
+    k_load = -np.cross(c0 - np.reshape(center_of_mass, (-1, 3)).T, g, axis=0)
+    needed = np.einsum("jm,jm->m", k_load, e) / gamma  # tau0 n0.e + tau1 n1.e must equal this
 
     # the jaws share the torque about the contact line evenly
-    tau = 0.5 * needed[:, None] / along
-    k = k_load - gamma[:, None] * (tau[:, 0, None] * n[:, 0] + tau[:, 1, None] * n[:, 1])
-    base1 = np.cross(k, d) / length2[:, None]
+    tau = 0.5 * needed / along
+    k = k_load - gamma * (tau[0] * n[:, 0] + tau[1] * n[:, 1])
+    base1 = np.cross(k, d, axis=0) / length2
     base = np.stack([g - base1, base1], axis=1)  # forces at s = 0
     slope = np.stack([-e, e], axis=1)  # d f_i / d s
-    rate = _constraints((frame @ slope[..., None])[..., 0], friction)
-    slack = -_constraints((frame @ base[..., None])[..., 0], friction)  # need rate * s <= slack
-    slack[:, :, -1] += 1.0 - np.abs(tau)
+    slope_local, base_local = _local(frame, slope), _local(frame, base)
+    rate = _constraints(slope_local, friction)
+    slack = -_constraints(base_local, friction)  # need rate * s <= slack
+    slack[-1] += 1.0 - np.abs(tau)
     rising, falling = rate > 1e-12, rate < -1e-12
     flat = ~(rising | falling)
     limit = slack / np.where(flat, 1.0, rate)
-    upper = np.where(rising, limit, np.inf).min(axis=(1, 2))
-    lower = np.where(falling, limit, -np.inf).max(axis=(1, 2))
+    upper = np.where(rising, limit, np.inf).min(axis=(0, 1))
+    lower = np.where(falling, limit, -np.inf).max(axis=(0, 1))
     bounded = np.isfinite(lower) & np.isfinite(upper) & (lower <= upper)
-    found = usable & bounded & np.all(~flat | (slack >= 0.0), axis=(1, 2))
+    found = usable & bounded & np.all(~flat | (slack >= 0.0), axis=(0, 1))
 
     candidates = np.full((m, 2 * COLUMNS_PER_CONTACT), np.nan)
     hit = np.flatnonzero(found)
-    forces = base[hit] + (0.5 * (lower[hit] + upper[hit]))[:, None, None] * slope[hit]
-    candidates[hit] = _coefficients((frame[hit] @ forces[..., None])[..., 0], friction[hit], tau[hit])
+    local = base_local[..., hit] + 0.5 * (lower[hit] + upper[hit]) * slope_local[..., hit]  # the middle squeeze
+    candidates[hit] = _coefficients(local, friction[hit], tau[:, hit])
     return candidates
 
 
 def _coefficients(local: FloatArray, friction: FloatArray, tau: FloatArray) -> FloatArray:
-    """Basis coefficients (M, 20) of contact forces in contact coordinates (M, 2, 3) and twists
-    (M, 2)."""
-    normal = local[..., 0]
-    w = local[..., 1:] / np.maximum(friction[:, None] * normal, 1e-300)[..., None]
-    cone = normal[..., None] * _octagon_weights(w)
-    twist = np.stack([np.maximum(tau, 0.0), np.maximum(-tau, 0.0)], axis=-1)
-    return np.concatenate([cone, twist], axis=-1).reshape(len(local), 2 * COLUMNS_PER_CONTACT)
+    """Basis coefficients (M, 20) of contact forces in contact coordinates (3, 2, M) and twists
+    (2, M)."""
+    normal = local[0]
+    w = local[1:] / np.maximum(friction * normal, 1e-300)
+    cone = normal * _octagon_weights(w)
+    twist = np.stack([np.maximum(tau, 0.0), np.maximum(-tau, 0.0)])
+    return np.concatenate([cone, twist]).T.reshape(-1, 2 * COLUMNS_PER_CONTACT)
 
 
 def line_torque_directions(
@@ -149,20 +157,21 @@ def plane_directions(basis: FloatArray, target: FloatArray, line: FloatArray) ->
     m = len(basis)
     w2 = line - (line @ target)[:, None] * target
     w2 /= np.maximum(np.linalg.norm(w2, axis=1, keepdims=True), 1e-300)
-    coords = (np.stack([np.broadcast_to(target, w2.shape), w2], axis=1) @ basis).transpose(0, 2, 1)
-    coords = coords.reshape(m, 2, COLUMNS_PER_CONTACT, 2)
+    # plane coordinates first: (2, contact, column, M), so that every step runs over the M problems
+    coords = np.stack([np.broadcast_to(target, w2.shape), w2], axis=1) @ basis
+    coords = coords.reshape(m, 2, 2, COLUMNS_PER_CONTACT).transpose(1, 2, 3, 0).copy()
     cone, twists = coords[:, :, :N_CONE_EDGES], coords[:, :, N_CONE_EDGES:]
     # the pyramid projects onto a segment through 0 along which the first coordinate varies
-    first = cone[..., 0]
-    top = np.take_along_axis(cone, first.argmax(axis=-1)[..., None, None], axis=2)[:, :, 0]
-    bottom = np.take_along_axis(cone, first.argmin(axis=-1)[..., None, None], axis=2)[:, :, 0]
-    ring = np.stack([top, twists[:, :, 0], bottom, twists[:, :, 1]], axis=2)  # (M, 2, 4, 2), cyclic
+    top = np.take_along_axis(cone, cone[0].argmax(axis=1)[None, :, None], axis=2)
+    bottom = np.take_along_axis(cone, cone[0].argmin(axis=1)[None, :, None], axis=2)
+    ring = np.concatenate([top, twists[:, :, :1], bottom, twists[:, :, 1:]], axis=2)  # (2, 2, 4, M), cyclic
     edges = np.roll(ring, -1, axis=2) - ring
-    normals = np.stack([edges[..., 1], -edges[..., 0]], axis=-1)
-    outward = np.einsum("mgkp,mgkp->mgk", normals, ring) >= 0.0  # 0 lies inside each quadrilateral
-    normals = np.where(outward[..., None], normals, -normals).reshape(m, 8, 2)
-    normals /= np.maximum(np.linalg.norm(normals, axis=-1, keepdims=True), 1e-300)
-    reach = normals[:, :, None, None, 0] * ring[:, None, ..., 0] + normals[:, :, None, None, 1] * ring[:, None, ..., 1]
-    bound = normals[..., 0] - np.maximum(reach.max(axis=-1), 0.0).sum(axis=-1)  # target is (1, 0) here
-    best = np.take_along_axis(normals, bound.argmax(axis=1)[:, None, None], axis=1)[:, 0]
-    return (best[:, :1] * target + best[:, 1:] * w2)[:, None, :]
+    normals = np.stack([edges[1], -edges[0]])
+    outward = normals[0] * ring[0] + normals[1] * ring[1] >= 0.0  # 0 lies inside each quadrilateral
+    normals = np.where(outward, normals, -normals).reshape(2, 8, m)
+    normals /= np.maximum(np.sqrt(normals[0] ** 2 + normals[1] ** 2), 1e-300)
+    # (direction, contact, ring point, M): how far each contact reaches along each normal
+    reach = normals[0, :, None, None] * ring[0] + normals[1, :, None, None] * ring[1]
+    bound = normals[0] - np.maximum(reach.max(axis=2), 0.0).sum(axis=1)  # target is (1, 0) here
+    best = np.take_along_axis(normals, bound.argmax(axis=0)[None, None], axis=1)[:, 0]
+    return (best[0, :, None] * target + best[1, :, None] * w2)[:, None, :]
