@@ -14,7 +14,7 @@ from tslp_wrench.oracle import RobustWrenchOracle
 from tslp_wrench.perturb import perturbed_trials, rotation_matrices
 from tslp_wrench.problems import GRAVITY_TARGET
 from tslp_wrench.basis import tangent_frames
-from tslp_wrench.solver import candidate_residuals, wrench_in_span
+from tslp_wrench.solver import candidate_residuals, spd_solve, wrench_in_span
 
 from scenes import DOWN, box, top_down as grasps
 
@@ -152,6 +152,23 @@ def test_geometric_candidates_only_ever_prove_true_resistance():
         assert np.all(wrench_in_span(basis, GRAVITY_TARGET, 2, 0.01).resists[found])
 
 
+def test_the_vectorised_elimination_solves_like_numpy():
+    rng = np.random.default_rng(3)
+    points = rng.normal(size=(500, 7, 6))  # 7 points in 6-D: singular Gram matrices, as in the solver
+    points[:100, 4:] = 0.0  # corrals with empty slots, decoupled as in the solver
+    rhs = rng.normal(size=(500, 7))
+    diagonal = np.arange(7)
+    for regularisation in (1e-6, 1e-13):  # well conditioned, and the solver's nearly singular case
+        gram = points @ points.transpose(0, 2, 1)
+        scale = regularisation * np.trace(gram, axis1=1, axis2=2)[:, None]
+        gram[:, diagonal, diagonal] += np.where(points.any(axis=2), scale, 1.0)
+        solved = spd_solve(gram.transpose(1, 2, 0).copy(), rhs.T.copy()).T
+        if regularisation > 1e-10:
+            np.testing.assert_allclose(solved, np.linalg.solve(gram, rhs[..., None])[..., 0], rtol=1e-7, atol=1e-9)
+        error = np.linalg.norm((gram @ solved[..., None])[..., 0] - rhs, axis=1)
+        assert np.all(error <= 1e-14 * np.linalg.norm(gram, axis=(1, 2)) * np.linalg.norm(solved, axis=1))
+
+
 def test_tangent_frames_with_coordinates_first_match_the_default_layout():
     rng = np.random.default_rng(4)
     normals = np.concatenate([rng.normal(size=(50, 3)), [[0.0, 0.1, -1.0], [0.0, 0.0, 1.0]]])
@@ -162,6 +179,14 @@ def test_tangent_frames_with_coordinates_first_match_the_default_layout():
     np.testing.assert_array_equal(first[1].T, t2)
     np.testing.assert_allclose(np.cross(t1, t2), normals, atol=1e-12)  # right-handed
     assert np.all(np.abs(t1[np.abs(normals[:, 2]) <= 0.99, 2]) < 1e-15)  # horizontal unless the normal is vertical
+
+
+def test_candidate_residuals_reject_nan_negative_and_over_budget_coefficients():
+    basis = np.zeros((4, 6, 4))
+    basis[:, 2, :] = 1.0  # every column pushes straight up
+    x = np.array([[0.5, 0.0, 0.5, 0.0], [np.nan, 0.0, 0.5, 0.0], [-0.1, 0.6, 0.5, 0.0], [0.6, 0.5, 0.0, 0.0]])
+    residuals = candidate_residuals(basis, GRAVITY_TARGET, 2, x)
+    assert residuals[0] == 0.0 and np.all(np.isinf(residuals[1:]))
 
 
 def test_the_oracle_is_registered_and_takes_the_gripper_first():

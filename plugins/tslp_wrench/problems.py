@@ -73,19 +73,20 @@ class WrenchProblems:
         lower[:] = np.maximum(0.0, dual_bounds(basis, target, 2, line[:, None, :], both_signs=True))
         live = np.flatnonzero(lower <= tolerance)
         p = self.subset(live)
-        tried = candidate_residuals(
-            basis[live], target[live], 2,
-            jaw_candidates(p.points, p.inward_normals, p.center_of_mass, p.friction, p.torsion, p.load),
-        )
+        candidates = np.full((m, basis.shape[2]), np.nan)  # checked on the whole basis: no copy of it
+        candidates[live] = jaw_candidates(p.points, p.inward_normals, p.center_of_mass, p.friction, p.torsion, p.load)
+        tried = candidate_residuals(basis, target, 2, candidates)
         held = tried <= tolerance
-        resists[live[held]] = True
-        residual[live[held]] = tried[held]
-        live, line = live[~held], line[live[~held]]
-        plane = plane_directions(basis[live], GRAVITY_TARGET, line)
-        lower[live] = np.maximum(lower[live], dual_bounds(basis[live], target[live], 2, plane))
-        live = live[lower[live] <= tolerance]
+        resists[held] = True
+        residual[held] = tried[held]
+        live = live[~held[live]]
+        remaining = basis[live]
+        plane = plane_directions(remaining, GRAVITY_TARGET, line[live])
+        lower[live] = np.maximum(lower[live], dual_bounds(remaining, target[live], 2, plane))
+        unsettled = lower[live] <= tolerance
+        live, remaining = live[unsettled], remaining[unsettled]
 
-        search = wrench_in_span(basis[live], GRAVITY_TARGET, 2, tolerance)
+        search = wrench_in_span(remaining, GRAVITY_TARGET, 2, tolerance)
         resists[live] = search.resists
         residual[live] = search.residual
         lower[live] = np.maximum(lower[live], search.lower)

@@ -15,7 +15,7 @@ minimum-norm point of P - b. Wolfe's minimum-norm-point algorithm (Wolfe 1976) f
 in finitely many steps, and needs only two things from P: a linear minimisation oracle, which
 for a Minkowski sum separates into one argmin over each group's k + 1 vertices, and small affine
 least-squares problems over a "corral" of at most 7 vertices in 6-D, solved here for every
-problem at once as one batched (7, 7) linear solve per step.
+problem at once as one vectorised (7, 7) elimination per step (:func:`spd_solve`).
 
 Every step also gives two certificates: ``||x||`` of the current point x of P - b bounds d from
 above, and Frank-Wolfe duality bounds it from below by ``x . w / ||x||``, where w is the
@@ -56,12 +56,14 @@ class SpanResult:
 
 class _Corral:
     """Wolfe's state for a batch of problems: up to R + 1 corral points (vertices of P - b) with
-    convex ``weights`` whose combination is the current ``point``; ``major`` marks the problems
-    whose next step adds a vertex (the others are in a minor cycle)."""
+    convex ``weights`` whose combination is the current ``point``, and their Gram matrix ``gram``
+    (kept up to date row by row, zero for empty slots); ``major`` marks the problems whose next
+    step adds a vertex (the others are in a minor cycle)."""
 
-    def __init__(self, columns, target, n_groups, corral, active, weights, point, major) -> None:
+    def __init__(self, columns, target, n_groups, corral, gram, active, weights, point, major) -> None:
         self.columns, self.target, self.n_groups = columns, target, n_groups
-        self.corral, self.active, self.weights, self.point, self.major = corral, active, weights, point, major
+        self.corral, self.gram, self.active = corral, gram, active
+        self.weights, self.point, self.major = weights, point, major
 
     @classmethod
     def start(cls, basis: FloatArray, target: FloatArray, n_groups: int) -> _Corral:
@@ -69,15 +71,17 @@ class _Corral:
         m, rows, _ = basis.shape
         corral = np.zeros((m, rows + 1, rows))
         corral[:, 0] = -target
+        gram = np.zeros((m, rows + 1, rows + 1))
+        gram[:, 0, 0] = np.einsum("mr,mr->m", target, target)
         active = np.zeros((m, rows + 1), dtype=bool)
         active[:, 0] = True
         weights = active.astype(float)
         columns = np.ascontiguousarray(basis.transpose(0, 2, 1))
-        return cls(columns, target, n_groups, corral, active, weights, -target, np.ones(m, dtype=bool))
+        return cls(columns, target, n_groups, corral, gram, active, weights, -target, np.ones(m, dtype=bool))
 
     def subset(self, keep: FloatArray) -> _Corral:
         return _Corral(
-            self.columns[keep], self.target[keep], self.n_groups, self.corral[keep],
+            self.columns[keep], self.target[keep], self.n_groups, self.corral[keep], self.gram[keep],
             self.active[keep], self.weights[keep], self.point[keep], self.major[keep],
         )
 
@@ -86,10 +90,10 @@ class _Corral:
         m, k, rows = self.columns.shape
         per_group = k // self.n_groups
         scores = (self.columns @ self.point[:, :, None]).reshape(m, self.n_groups, per_group)
-        best = scores.argmin(axis=2)
-        picked = self.columns[np.arange(m)[:, None], best + per_group * np.arange(self.n_groups)]
-        use = np.take_along_axis(scores, best[:, :, None], axis=2) < 0.0
-        return (picked * use).sum(axis=1) - self.target
+        # flat positions of each group's best column among all m * k columns
+        best = scores.argmin(axis=2) + np.arange(0, m * k, per_group).reshape(m, self.n_groups)
+        use = scores.reshape(-1)[best] < 0.0
+        return (use[:, None, :] @ self.columns.reshape(-1, rows)[best])[:, 0] - self.target
 
     def step(self, vertex: FloatArray) -> None:
         """One major (add ``vertex``) or minor step of Wolfe's algorithm for every problem."""
@@ -98,51 +102,84 @@ class _Corral:
         self.corral[grow, slot] = vertex[grow]
         self.active[grow, slot] = True
         self.weights[grow, slot] = 0.0
-        active, weights = self.active, self.weights
-        alpha = _affine_minimum(self.corral, active)
-        inside = np.all(~active | (alpha > _POSITIVE), axis=1)
-        # minor step: walk from the weights towards alpha until the first weight reaches 0
-        ratio = np.where(active & (alpha <= _POSITIVE), weights / np.maximum(weights - alpha, 1e-300), np.inf)
-        blocking = ratio.argmin(axis=1)
-        theta = np.clip(np.take_along_axis(ratio, blocking[:, None], axis=1), 0.0, 1.0)
-        stepped = np.where(inside[:, None], alpha, weights + theta * (alpha - weights))
-        gone = ~inside[:, None] & (stepped <= _POSITIVE)
-        outside = np.flatnonzero(~inside)
-        gone[outside, blocking[outside]] = True
-        self.active = active & ~gone
-        self.corral[gone] = 0.0
-        weights = np.where(self.active, stepped, 0.0)
+        products = np.einsum("msr,mr->ms", self.corral, vertex)[grow]  # zero for empty slots
+        self.gram[grow, slot] = products
+        self.gram[grow, :, slot] = products
+        alpha = _affine_minimum(self.gram, self.active)
+        blocked = self.active & (alpha <= _POSITIVE)
+        self.major = ~blocked.any(axis=1)
+        # minor steps (where alpha leaves the simplex): walk from the weights towards alpha until
+        # the first weight reaches 0, and drop the points whose weights did
+        minor = np.flatnonzero(~self.major)
+        weights, towards = self.weights[minor], alpha[minor]
+        ratio = np.where(blocked[minor], weights / np.maximum(weights - towards, 1e-300), np.inf)
+        first = (np.arange(len(minor)), ratio.argmin(axis=1))
+        stepped = weights + np.clip(ratio[first], 0.0, 1.0)[:, None] * (towards - weights)
+        gone = stepped <= _POSITIVE
+        gone[first] = True
+        alpha[minor] = stepped
+        rows, slots = np.nonzero(gone)
+        rows = minor[rows]
+        self.active[rows, slots] = False
+        self.corral[rows, slots] = 0.0
+        self.gram[rows, slots] = 0.0
+        self.gram[rows, :, slots] = 0.0
+        weights = np.where(self.active, alpha, 0.0)
         self.weights = weights / weights.sum(axis=1, keepdims=True)
         self.point = (self.weights[:, None, :] @ self.corral)[:, 0]
-        self.major = inside
 
 
-def _affine_minimum(corral: FloatArray, active: FloatArray) -> FloatArray:
-    """Weights (M, c) of the minimum-norm point of the affine hull of each corral's active points
-    (inactive slots hold zero points and get zero weight).
+def _affine_minimum(gram: FloatArray, active: FloatArray) -> FloatArray:
+    """Weights (M, c) of the minimum-norm point of the affine hull of each corral's active points,
+    given their Gram matrices (M, c, c), zero in the rows and columns of inactive slots.
 
-    With G the Gram matrix of the points, the weights are ``G^-1 e / (e' G^-1 e)``, e the
-    indicator of the active slots; G is regularised slightly so that a degenerate corral (7
-    points in 6-D whose hull holds 0) stays solvable, and inactive slots are decoupled.
+    The weights are ``G^-1 e / (e' G^-1 e)``, e the indicator of the active slots; G is
+    regularised slightly so that a degenerate corral (7 points in 6-D whose hull holds 0) stays
+    solvable, and inactive slots are decoupled (unit diagonal), so that they get zero weight.
+    Only the leading slots that hold a point in some corral are solved for (new points fill the
+    first free slot, so in the first steps that is far fewer than c).
     """
-    gram = corral @ corral.transpose(0, 2, 1)
-    scale = np.trace(gram, axis1=1, axis2=2) + 1e-30
-    diagonal = np.arange(corral.shape[1])
-    gram[:, diagonal, diagonal] += np.where(active, 1e-13 * scale[:, None], 1.0)
-    y = np.linalg.solve(gram, active[..., None].astype(float))[..., 0]
-    return y / y.sum(axis=1, keepdims=True)
+    m, slots = active.shape
+    used = slots - np.argmax(active.any(axis=0)[::-1])
+    active = active[:, :used].T
+    regularised = gram[:, :used, :used].transpose(1, 2, 0).copy()  # (used, used, M): rows of M numbers
+    diagonal = np.arange(used)
+    scale = regularised[diagonal, diagonal].sum(axis=0) + 1e-30
+    regularised[diagonal, diagonal] += np.where(active, 1e-13 * scale, 1.0)
+    y = spd_solve(regularised, active.astype(float))
+    weights = np.zeros((m, slots))
+    weights[:, :used] = (y / y.sum(axis=0)).T
+    return weights
+
+
+def spd_solve(matrices: FloatArray, rhs: FloatArray) -> FloatArray:
+    """Solutions (n, M) of M symmetric positive definite systems given as (n, n, M) and (n, M),
+    both overwritten: Gaussian elimination without pivoting (backward stable for such matrices),
+    each operation on a row of all M systems at once; for thousands of 7 x 7 systems that is 2-3
+    times faster than ``np.linalg.solve``, which solves them one at a time."""
+    n = len(matrices)
+    for k in range(n - 1):
+        factors = matrices[k, k + 1:] / matrices[k, k]  # row k for column k: the matrix is symmetric
+        matrices[k + 1:, k + 1:] -= factors[:, None] * matrices[k, k + 1:]
+        rhs[k + 1:] -= factors * rhs[k]
+    for k in range(n - 1, -1, -1):
+        rhs[k] -= (matrices[k, k + 1:] * rhs[k + 1:]).sum(axis=0)
+        rhs[k] /= matrices[k, k]
+    return rhs
 
 
 def candidate_residuals(basis: FloatArray, target: FloatArray, n_groups: int, candidates: FloatArray) -> FloatArray:
     """(M,) residual ``||A x - b||`` of candidate coefficients x (M, K); inf where x is NaN or
     infeasible (a negative coefficient, or a group summing to more than 1)."""
     m, _, k = basis.shape
-    finite = np.all(np.isfinite(candidates), axis=1)
+    # row sums as matrix products (much faster than reductions over 10 or 20 numbers); a NaN or
+    # infinite coefficient makes the sum non-finite, and so does an overflow, which is infeasible
+    finite = np.isfinite(candidates @ np.ones(k))
     x = np.where(finite[:, None], candidates, 0.0)
-    budget = x.reshape(m, n_groups, k // n_groups).sum(axis=2)
-    feasible = finite & np.all(x >= -1e-12, axis=1) & np.all(budget <= 1.0 + 1e-9, axis=1)
-    residual = np.linalg.norm((basis @ x[:, :, None])[..., 0] - target, axis=1)
-    return np.where(feasible, residual, np.inf)
+    budget = x.reshape(-1, k // n_groups) @ np.ones(k // n_groups)
+    feasible = finite & np.all(x >= -1e-12, axis=1) & np.all(budget.reshape(m, n_groups) <= 1.0 + 1e-9, axis=1)
+    gap = (basis @ x[:, :, None])[..., 0] - target
+    return np.where(feasible, np.sqrt(np.einsum("mr,mr->m", gap, gap)), np.inf)
 
 
 def dual_bounds(
@@ -152,12 +189,13 @@ def dual_bounds(
     opposites -u too when ``both_signs``: ``u . b - sum_g max(0, max_{j in g} A_j . u)`` (weak
     duality)."""
     m, _, k = basis.shape
-    reach = (directions @ basis).reshape(m, directions.shape[1], n_groups, k // n_groups)
-    along = (directions @ target[:, :, None])[..., 0]
-    bound = along - np.maximum(reach.max(axis=3), 0.0).sum(axis=2)
+    # (column in group, group, direction, M): the reductions then run over whole rows of M
+    reach = (directions @ basis).reshape(m, directions.shape[1], n_groups, k // n_groups).transpose(3, 2, 1, 0).copy()
+    along = np.einsum("mdr,mr->dm", directions, target)
+    bound = along - np.maximum(reach.max(axis=0), 0.0).sum(axis=0)
     if both_signs:
-        bound = np.maximum(bound, -along - np.maximum(-reach.min(axis=3), 0.0).sum(axis=2))
-    return bound.max(axis=1)
+        bound = np.maximum(bound, np.minimum(reach.min(axis=0), 0.0).sum(axis=0) - along)
+    return bound.max(axis=0)
 
 
 def wrench_in_span(
