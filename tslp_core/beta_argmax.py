@@ -179,15 +179,21 @@ def _full_argmax(
         last = min(last, runs)
         lo, hi = ends[first] - counts[first], ends[last - 1]
         values = rng.beta(alpha[rows[lo:hi], arms[lo:hi]], beta[rows[lo:hi], arms[lo:hi]], size=(n, hi - lo))
-        starts = (ends[first:last] - counts[first:last]) - lo
-        top = np.maximum.reduceat(values, starts, axis=1)  # (n, runs in block)
-        segment = np.repeat(np.arange(last - first), counts[first:last])
-        position = np.where(values == top[:, segment], np.arange(hi - lo), hi - lo)
-        winner = np.minimum.reduceat(position, starts, axis=1)
+        top, winner = _segment_argmax(values, (ends[first:last] - counts[first:last]) - lo, counts[first:last])
         best_value[first:last] = top.T
         best_arm[first:last] = arms[lo:hi][winner].T
         first = last
     return best_value, best_arm
+
+
+def _segment_argmax(values: FloatArray, starts: IntArray, sizes: IntArray) -> tuple[FloatArray, IntArray]:
+    """Max over each segment of the last axis (segments begin at ``starts``, ``sizes`` long, none
+    empty) and the position along that axis of its first occurrence."""
+    top = np.maximum.reduceat(values, starts, axis=-1)
+    width = values.shape[-1]
+    segment = np.repeat(np.arange(len(starts)), sizes)
+    position = np.where(values == top[..., segment], np.arange(width), width)
+    return top, np.minimum.reduceat(position, starts, axis=-1)
 
 
 def _merge_tail_events(
@@ -253,9 +259,7 @@ def _resolve_low_actions(
     while redo.size:
         value[redo] = rng.beta(alpha[rows[redo], arms[redo]], beta[rows[redo], arms[redo]])
         redo = redo[value[redo] >= limit[redo]]
-    top = np.maximum.reduceat(value, offsets)
-    segment = np.repeat(np.arange(len(sizes)), sizes)
-    winner = np.minimum.reduceat(np.where(value == top[segment], np.arange(len(value)), len(value)), offsets)
+    top, winner = _segment_argmax(value, offsets, sizes)
     better = top > best_value[low_rows, low_actions]
     cells = low_rows[better] * n + low_actions[better]
     np.put(best_value, cells, top[better])
