@@ -1,7 +1,8 @@
 """``tslp prior evaluate MODEL --objects ...``: the GQ-CNN against the oracle on every stable pose.
 
-Pools the (q, p) pairs of every arm for the classification metrics, and reports the prior
-mismatch M per pose with its histogram (the paper's Fig. 3a).
+Pools the (q, p) pairs of every arm for the classification metrics, reports how the oracle's p
+is spread over the arms (does it separate good grasps from bad ones?), and the prior mismatch M
+per pose with its histogram (the paper's Fig. 3a).
 """
 
 from __future__ import annotations
@@ -36,6 +37,17 @@ class ObjectsReport:
         values = np.array([p.mismatch for p in self.scored])
         return values[np.isfinite(values)]
 
+    def truth_spread(self) -> dict[str, float]:
+        """Shares of all arms with p > 0.5, p = 0 and p >= 0.9, and the median over arm sets of
+        the best arm's p."""
+        truth = np.concatenate([p.truth for p in self.scored])  # (arm sets, K)
+        return {
+            "share_above_half": float((truth > 0.5).mean()),
+            "share_zero": float((truth == 0).mean()),
+            "share_at_least_0.9": float((truth >= 0.9).mean()),
+            "median_best_arm": float(np.median(truth.max(axis=1))),
+        }
+
     def histogram(self) -> tuple[np.ndarray, np.ndarray]:
         counts, edges = np.histogram(self.mismatch, bins=HISTOGRAM_BINS)
         return counts, edges
@@ -50,6 +62,7 @@ class ObjectsReport:
             "poses_scored": len(self.scored),
             "poses_without_enough_grasps": len(self.poses) - len(self.scored),
             "objects_skipped": [{"object": o, "reason": r} for o, r in self.skipped_objects],
+            "truth": self.truth_spread(),
             "mismatch": {
                 "mean": float(m.mean()) if len(m) else None,
                 "median": float(np.median(m)) if len(m) else None,
@@ -65,9 +78,12 @@ class ObjectsReport:
     def format(self) -> str:
         m = self.mismatch
         counts, edges = self.histogram()
+        spread = self.truth_spread()
         lines = [
             f"model: {self.model}\nobjects: {self.objects}: {len(self.poses)} stable poses, {len(self.scored)} with "
             f"enough grasps, {len(self.skipped_objects)} objects skipped",
+            f"oracle p over the arms: {spread['share_above_half']:.1%} above 0.5, {spread['share_zero']:.1%} zero, "
+            f"{spread['share_at_least_0.9']:.1%} at least 0.9; median best arm of a set {spread['median_best_arm']:.2f}",
             format_metrics(self.metrics),
             "",
             f"prior mismatch M over {len(m)} poses: mean {m.mean():.3f}, median {np.median(m):.3f}, std {m.std():.3f}",
