@@ -8,7 +8,7 @@ import pytest
 from click.testing import CliRunner
 
 from tslp_core.cli import cli
-from tslp_core.explore import PAPER_POLICIES
+from tslp_core.experiment import PAPER_POLICIES
 from tslp_rerun.reader import read_recording
 
 SMALL = ("--arm-sets", "1", "--runs", "2", "--arms", "30")

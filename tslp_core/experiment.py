@@ -24,6 +24,9 @@ from tslp_core.progress import progress_bar
 from tslp_core.seeding import check_seed
 from tslp_core.types import ArmSet, ExperimentInfo
 
+PAPER_POLICIES = ("greedy", "ts-uniform", "tslp-5", "tslp-10", "tslp-50", "tslp-100", "oracle")
+"""The policies of the paper's Table I, in its order: the default of every command."""
+
 
 @dataclass(frozen=True)
 class BanditReport:

@@ -18,7 +18,7 @@ import numpy as np
 from tslp_core.bandit import EvaluationProtocol
 from tslp_core.components import build
 from tslp_core.errors import InputError, PluginError
-from tslp_core.experiment import BanditReport, check_policies, run_experiment
+from tslp_core.experiment import PAPER_POLICIES, BanditReport, check_policies, run_experiment
 from tslp_core.objects import ObjectModel
 from tslp_core.plugins import Registry, get_registry
 from tslp_core.progress import progress_bar
@@ -28,7 +28,6 @@ from tslp_core.seeding import Stream, check_seed, seed_sequence
 from tslp_core.types import ArmSet, FloatArray, Observation, PlacedObject
 from tslp_core.world import load_object
 
-PAPER_POLICIES = ("greedy", "ts-uniform", "tslp-5", "tslp-10", "tslp-50", "tslp-100", "oracle")
 DEFAULT_OBJECT = "random-urdfs/990"
 """The default object: a test-split object (never seen by the shipped GQ-CNN) in whose most
 probable pose the network's prior is visibly imperfect (see the README)."""

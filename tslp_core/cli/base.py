@@ -13,10 +13,9 @@ import click
 
 from tslp_core import __version__
 from tslp_core.errors import TslpError
+from tslp_core.experiment import PAPER_POLICIES
 from tslp_core.plugins import get_registry
 from tslp_core.specs import parse_reference
-
-PAPER_POLICIES = ("greedy", "ts-uniform", "tslp-5", "tslp-10", "tslp-50", "tslp-100", "oracle")
 
 registry = get_registry()
 
