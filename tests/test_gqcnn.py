@@ -15,6 +15,7 @@ import torch
 from click.testing import CliRunner
 
 from tslp_core.errors import InputError
+from tslp_core.scene import Camera
 from tslp_core.types import CameraIntrinsics, ImageGrasps, Observation, ParallelJawGrasps, SuctionGrasps
 from tslp_gqcnn.cli import prior_group
 from tslp_gqcnn.crops import CropSpec, extract_crops, image_grasps
@@ -30,7 +31,7 @@ from tslp_gqcnn.dataset import (
 from tslp_gqcnn.metrics import calibration_table, roc_auc, score_predictions
 from tslp_gqcnn.network import GQCNN, parameter_count
 from tslp_gqcnn.prior import GQCNNPrior, default_weights_path
-from tslp_gqcnn.synthetic import Box, box_grasps, box_observation, camera_pose, random_box
+from tslp_gqcnn.synthetic import Box, box_grasps, box_observation, random_box
 from tslp_gqcnn.train import evaluate, train
 from tslp_gqcnn.checkpoint import load_model, save_model
 
@@ -41,7 +42,7 @@ def half_planes(center, direction, near=0.7, far=0.8) -> Observation:
     """Depth ``near`` where (pixel - center) . direction > 0, ``far`` elsewhere."""
     u, v = np.meshgrid(np.arange(INTR.width), np.arange(INTR.height))
     side = (u - center[0]) * direction[0] + (v - center[1]) * direction[1] > 0
-    return Observation(np.where(side, near, far).astype(np.float32), INTR, camera_pose(0.8))
+    return Observation(np.where(side, near, far).astype(np.float32), INTR, Camera().pose)
 
 
 def one_grasp(center, angle, depth=0.75) -> ImageGrasps:
@@ -97,7 +98,7 @@ def test_opposite_angles_give_crops_turned_by_180_degrees():
 
 
 def test_crop_off_the_image_reads_the_table_and_depth_is_second_input():
-    obs = Observation(np.full((INTR.height, INTR.width), 0.8, np.float32), INTR, camera_pose(0.8))
+    obs = Observation(np.full((INTR.height, INTR.width), 0.8, np.float32), INTR, Camera().pose)
     crops = extract_crops(obs, one_grasp((2.0, 3.0), 0.4, depth=0.7))
     np.testing.assert_allclose(crops.images, 0.1, atol=1e-6)
     assert crops.images.dtype == np.float32 and crops.images.shape == (1, 1, 32, 32)

@@ -198,7 +198,7 @@ def render_depth(
     if window is not None:
         (u0, u1), (v0, v1) = window
         u, v = np.meshgrid(np.arange(u0, u1), np.arange(v0, v1))
-        rays = np.stack([(u.ravel() - intr.cx) / intr.fx, (v.ravel() - intr.cy) / intr.fy, np.ones(u.size)], axis=1)
+        rays = intr.deproject(np.stack([u.ravel(), v.ravel()], axis=1), np.ones(u.size))  # at depth 1
         directions = rays @ rotation.T
         origins = np.broadcast_to(position, directions.shape)
         _, hit_rays, locations = placed.mesh.ray.intersects_id(

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from tslp_core.scene import Camera
 from tslp_core.types import CameraIntrinsics, FloatArray, ImageGrasps, Observation
 
 
@@ -38,13 +39,6 @@ def random_box(rng: np.random.Generator) -> Box:
     )
 
 
-def camera_pose(height: float) -> FloatArray:
-    """The overhead camera ``height`` metres above the world origin, looking down."""
-    pose = np.diag([1.0, -1.0, -1.0, 1.0])
-    pose[2, 3] = height
-    return pose
-
-
 def box_observation(box: Box, intrinsics: CameraIntrinsics | None = None, height: float = 0.8) -> Observation:
     """The depth image of ``box``: a pixel sees the top face where its ray meets the top face
     inside the footprint, and the table elsewhere (the side walls are not drawn)."""
@@ -55,7 +49,7 @@ def box_observation(box: Box, intrinsics: CameraIntrinsics | None = None, height
     y = -(v - intr.cy) / intr.fy * top
     inside = _in_footprint(box, x, y)
     depth = np.where(inside, top, height).astype(np.float32)
-    return Observation(depth=depth, intrinsics=intr, camera_pose=camera_pose(height))
+    return Observation(depth=depth, intrinsics=intr, camera_pose=Camera(height=height).pose)
 
 
 def box_grasps(

@@ -247,7 +247,7 @@ def table_corners(placed: PlacedObject, observation: Observation | None) -> np.n
         intr = observation.intrinsics
         pose = np.asarray(observation.camera_pose, dtype=float)
         pixels = np.array([[0, 0], [intr.width, 0], [intr.width, intr.height], [0, intr.height]], dtype=float)
-        rays = np.stack([(pixels[:, 0] - intr.cx) / intr.fx, (pixels[:, 1] - intr.cy) / intr.fy, np.ones(4)], axis=1)
+        rays = intr.deproject(pixels, np.ones(4))  # at depth 1
         directions = rays @ pose[:3, :3].T
         origin = pose[:3, 3]
         if np.all(directions[:, 2] * (z - origin[2]) > 0):
