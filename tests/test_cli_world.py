@@ -28,6 +28,15 @@ def test_observe_writes_depth_and_prints_poses(tmp_path):
         assert data["depth"].min() < 0.78  # the object stands out of the table
 
 
+def test_observe_reads_the_suffix_in_any_case(tmp_path):
+    out = tmp_path / "DEPTH.NPY"
+    result = invoke("observe", "random-urdfs/010", "--out", str(out))
+    assert result.exit_code == 0, result.output
+    assert "stable poses with probability >= 0.01" in result.output
+    assert [p.name for p in tmp_path.iterdir()] == ["DEPTH.NPY"]
+    assert np.load(out, allow_pickle=False).shape == (386, 516)  # a .npy array, not a PNG
+
+
 def test_observe_a_box_mesh_file_in_millimetres(tmp_path):
     path = tmp_path / "box.stl"
     trimesh.creation.box((30.0, 40.0, 20.0)).export(path)

@@ -10,7 +10,7 @@ import numpy as np
 from tslp_core.cli.base import cli, registry
 from tslp_core.errors import InputError
 from tslp_core.objects import parse_object_id
-from tslp_core.scene import Camera, check_fits, object_poses, place_object, render_depth
+from tslp_core.scene import MIN_POSE_PROBABILITY, Camera, check_fits, object_poses, place_object, render_depth
 from tslp_core.world import list_objects, load_object
 
 DEPTH_SUFFIXES = (".png", ".npy", ".npz")
@@ -44,10 +44,14 @@ def source_params(reference: str, scale: float | None) -> dict[str, float]:
 
 def write_depth(path: Path, depth: np.ndarray, intrinsics: np.ndarray, camera_pose: np.ndarray) -> None:
     """PNG for looking (near = bright, 8 bit over the image's depth range), .npy/.npz for data."""
-    if path.suffix == ".npy":
-        np.save(path, depth)
-    elif path.suffix == ".npz":
-        np.savez_compressed(path, depth=depth, intrinsics=intrinsics, camera_pose=camera_pose)
+    # open files here, in any case of suffix: given a name, numpy would append ".npy" to "x.NPY"
+    suffix = path.suffix.lower()
+    if suffix == ".npy":
+        with path.open("wb") as file:
+            np.save(file, depth)
+    elif suffix == ".npz":
+        with path.open("wb") as file:
+            np.savez_compressed(file, depth=depth, intrinsics=intrinsics, camera_pose=camera_pose)
     else:
         import cv2
 
@@ -74,7 +78,7 @@ def observe(object_ref: str, pose: int, out: Path | None, scale: float | None) -
             raise InputError(f"--out {out}: folder {out.parent} does not exist")
     model = load_object(object_ref, **source_params(object_ref, scale))
     poses = object_poses(model)
-    click.echo(f"{model.name}: {len(poses)} stable poses with probability >= 0.01")
+    click.echo(f"{model.name}: {len(poses)} stable poses with probability >= {MIN_POSE_PROBABILITY}")
     for stable in poses:
         marker = "*" if stable.index == pose else " "
         click.echo(f" {marker} pose {stable.index:2d}  p = {stable.probability:.3f}")
