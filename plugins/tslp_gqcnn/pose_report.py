@@ -8,6 +8,7 @@ per pose with its histogram (the paper's Fig. 3a).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -28,11 +29,11 @@ class ObjectsReport:
     skipped_objects: list[tuple[str, str]]
     metrics: Metrics
 
-    @property
+    @cached_property
     def scored(self) -> list[PoseScores]:
         return [p for p in self.poses if not p.error]
 
-    @property
+    @cached_property  # Kendall's tau of every pose: computed once, read by every summary
     def mismatch(self) -> np.ndarray:
         values = np.array([p.mismatch for p in self.scored])
         return values[np.isfinite(values)]
