@@ -12,7 +12,6 @@ from tslp_core.scene import (
     Camera,
     DepthNoise,
     check_fits,
-    footprint_width,
     object_poses,
     place_object,
     render_depth,
@@ -162,13 +161,12 @@ def test_noise_is_seeded_and_spatially_correlated(box):
         render_depth(placed, noise=noise)
 
 
-# --- fitting the camera and the gripper --------------------------------------------------------
+# --- fitting the camera --------------------------------------------------------------------
 
 
 def test_check_fits_passes_a_small_object_and_refuses_a_big_one(box):
     placed = place_object(box, 0)
-    check_fits(placed, Camera(), gripper_max_opening=0.05)
-    assert footprint_width(placed) == pytest.approx(0.04)
+    check_fits(placed, Camera())
     big = place_object(_box((0.05, 0.7, 0.3), name="plank"), 0)
     with pytest.raises(InputError, match=r"plank in pose 0 does not fit in the camera's view.*scale the object down"):
         check_fits(big)
@@ -180,21 +178,12 @@ def test_check_fits_passes_a_small_object_and_refuses_a_big_one(box):
         check_fits(tall)
 
 
-def test_check_fits_refuses_an_object_wider_than_the_hand_every_way(box):
-    wide = place_object(_box((0.06, 0.08, 0.1), name="brick"), 0)
-    assert footprint_width(wide) == pytest.approx(0.08)
-    with pytest.raises(InputError, match=r"brick in pose 0 is at least 80.0 mm wide .* gripper's 50.0 mm opening"):
-        check_fits(wide, gripper_max_opening=0.05)
-    check_fits(wide, gripper_max_opening=0.085)
-    check_fits(place_object(box, 4, planar_rotation=0.7), gripper_max_opening=0.05)  # a turned footprint still fits
-
-
 # --- a real object -----------------------------------------------------------------------------
 
 
 def test_a_random_urdf_object_renders_whole_inside_the_view():
     placed = place_object(RandomUrdfs().load("random-urdfs/010"), 0)
-    check_fits(placed, gripper_max_opening=0.05)
+    check_fits(placed)
     depth = render_depth(placed).depth
     assert depth.min() == pytest.approx(0.8 - placed.mesh.bounds[1, 2], abs=1e-3)
     rows, cols = np.nonzero(depth < 0.8 - 1e-4)

@@ -14,7 +14,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.ndimage
-import scipy.spatial
 import trimesh
 
 from tslp_core.errors import InputError
@@ -212,13 +211,11 @@ def render_depth(
     return Observation(depth=depth.astype(np.float32), intrinsics=intr, camera_pose=pose)
 
 
-def check_fits(placed: PlacedObject, camera: Camera | None = None, gripper_max_opening: float | None = None) -> None:
-    """Refuse a scene the experiment cannot use, saying what to change.
+def check_fits(placed: PlacedObject, camera: Camera | None = None) -> None:
+    """Refuse a scene the camera cannot see whole, saying what to change.
 
-    The whole object must lie in front of the camera and inside its image. With
-    ``gripper_max_opening`` (metres), the object seen from above must also be narrower than the
-    open hand in some direction (:func:`footprint_width`); otherwise the hand cannot close around
-    it whole, only on thin protrusions.
+    The whole object must lie in front of the camera and inside its image. (An object too wide
+    for the gripper is refused by the sampler, which knows the hand and says so.)
 
     :raises InputError: naming the object, its pose and the remedy.
     """
@@ -244,28 +241,6 @@ def check_fits(placed: PlacedObject, camera: Camera | None = None, gripper_max_o
             f"{intr.width / intr.fx * distance:.3f} x {intr.height / intr.fy * distance:.3f} m of the table; "
             "scale the object down, raise the camera or move the object nearer the centre"
         )
-    if gripper_max_opening is not None:
-        width = footprint_width(placed)
-        if width > gripper_max_opening:
-            raise InputError(
-                f"{what} is at least {width * 1000:.1f} mm wide seen from above, wider than the gripper's "
-                f"{gripper_max_opening * 1000:.1f} mm opening in every direction, so the hand cannot close around it; "
-                "scale the object down or use a gripper that opens wider"
-            )
-
-
-def footprint_width(placed: PlacedObject) -> float:
-    """The narrowest width in metres of the object seen from above (its shadow on the table).
-
-    The minimum, over directions in the table plane, of the extent of the shadow's convex hull,
-    found over the hull's edge normals (rotating calipers).
-    """
-    shadow = placed.mesh.vertices[:, :2]
-    hull = shadow[scipy.spatial.ConvexHull(shadow).vertices]
-    edges = np.roll(hull, -1, axis=0) - hull
-    normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1) / np.linalg.norm(edges, axis=1, keepdims=True)
-    spans = hull @ normals.T
-    return float((spans.max(axis=0) - spans.min(axis=0)).min())
 
 
 def _to_camera(points: FloatArray, camera: Camera) -> FloatArray:
