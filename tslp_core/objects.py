@@ -113,8 +113,8 @@ def open_edge_count(mesh: trimesh.Trimesh) -> int:
 def validate_mesh(mesh: trimesh.Trimesh, name: str, *, fix: str | None = None) -> trimesh.Trimesh:
     """Check that ``mesh`` is a usable object in metres; return it, repaired where that is safe.
 
-    Runs :func:`validate_closed` then :func:`check_extents`; fitting the camera or the gripper
-    depends on the pose and is checked by :func:`tslp_core.scene.check_fits`.
+    Runs :func:`validate_closed` then :func:`check_extents`. Fitting the camera depends on the
+    pose and is checked by :func:`tslp_core.scene.check_fits`; fitting the gripper, by the sampler.
 
     :raises InputError: empty, not closed, or implausibly sized.
     """
