@@ -1,5 +1,7 @@
 """The rollout engine and the paper's policies behave as the method says they must."""
 
+import re
+
 import numpy as np
 import pytest
 
@@ -139,3 +141,14 @@ def test_policies_share_reward_draws(arm_problem):
 def test_protocol_rejects_non_positive_values(field):
     with pytest.raises(InputError, match=field.replace("_", "-")):
         EvaluationProtocol(**{field: 0})
+
+
+@pytest.mark.parametrize("bad", [0, -3, 2.0, True, "5", None])
+def test_counts_must_be_whole_numbers_of_at_least_one(bad):
+    with pytest.raises(InputError, match=rf"^workers must be an integer >= 1, got {re.escape(repr(bad))}$"):
+        run_units([], 10, FAST, 0, workers=bad)
+
+
+def test_numpy_integers_count_as_whole_numbers():
+    assert EvaluationProtocol(steps=np.int64(20)).steps == 20
+    assert run_units([], 10, FAST, 0, workers=np.int32(2)) == []

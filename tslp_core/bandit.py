@@ -27,7 +27,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from tslp_core.errors import InputError
+from tslp_core.errors import check_count
 from tslp_core.protocols import Policy
 from tslp_core.seeding import Seed, Stream, generator, name_key
 from tslp_core.types import BanditProblem, FloatArray, IntArray
@@ -44,9 +44,7 @@ class EvaluationProtocol:
 
     def __post_init__(self) -> None:
         for name in ("steps", "eval_every", "eval_samples"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-                raise InputError(f"{name.replace('_', '-')} must be an integer >= 1, got {value!r}")
+            check_count(name.replace("_", "-"), getattr(self, name))
 
     @property
     def eval_steps(self) -> IntArray:
@@ -182,8 +180,7 @@ def run_units(
 
     ``on_done`` is called after each unit (for a progress bar).
     """
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise InputError(f"workers must be an integer >= 1, got {workers!r}")
+    workers = check_count("workers", workers)
     jobs = [(unit, n_runs, protocol, seed, keep_history) for unit in units]
     if workers == 1 or len(jobs) <= 1:
         results = map(_run_unit_args, jobs)

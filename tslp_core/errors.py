@@ -6,6 +6,8 @@ line and exits with status 2, so the message itself must say what was wrong and 
 
 from __future__ import annotations
 
+import numpy as np
+
 
 class TslpError(Exception):
     """A problem with the user's input or environment, explained in one line."""
@@ -17,3 +19,11 @@ class InputError(TslpError, ValueError):
 
 class PluginError(TslpError):
     """A plugin could not be loaded, registered or looked up."""
+
+
+def check_count(name: str, value: object) -> int:
+    """``value`` as an int if it is a whole number >= 1 (numpy integers too, booleans not);
+    otherwise an :class:`InputError` naming the option."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise InputError(f"{name} must be an integer >= 1, got {value!r}")
+    return int(value)

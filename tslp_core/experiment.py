@@ -17,7 +17,7 @@ import numpy as np
 
 from tslp_core.bandit import EvaluationProtocol, RolloutResult, RolloutUnit, run_units
 from tslp_core.components import resolve
-from tslp_core.errors import InputError
+from tslp_core.errors import InputError, check_count
 from tslp_core.metrics import ScoreStats, prior_mismatch, score_stats
 from tslp_core.plugins import Registry, get_registry
 from tslp_core.progress import progress_bar
@@ -98,8 +98,7 @@ def run_experiment(
     registry = registry or get_registry()
     protocol = protocol or EvaluationProtocol()
     seed = check_seed(seed)
-    if isinstance(n_runs, bool) or not isinstance(n_runs, int) or n_runs < 1:
-        raise InputError(f"runs must be an integer >= 1, got {n_runs!r}")
+    n_runs = check_count("runs", n_runs)
     if not arm_sets:
         raise InputError("no arm sets to run on")
     policies = check_policies(policies, registry)

@@ -17,7 +17,7 @@ import numpy as np
 
 from tslp_core.bandit import EvaluationProtocol
 from tslp_core.components import build
-from tslp_core.errors import InputError, PluginError
+from tslp_core.errors import InputError, PluginError, check_count
 from tslp_core.experiment import PAPER_POLICIES, BanditReport, check_policies, run_experiment
 from tslp_core.objects import ObjectModel
 from tslp_core.plugins import Registry, get_registry
@@ -187,9 +187,9 @@ def explore(
     registry = registry or get_registry()
     seed = check_seed(seed)
     protocol = protocol or EvaluationProtocol()
-    for name, value in (("arms", n_arms), ("arm-sets", n_sets), ("runs", n_runs)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise InputError(f"{name} must be an integer >= 1, got {value!r}")
+    n_arms = check_count("arms", n_arms)
+    n_sets = check_count("arm-sets", n_sets)
+    n_runs = check_count("runs", n_runs)
     if n_arms < 2:
         raise InputError(f"arms must be at least 2 for a bandit, got {n_arms}")
     recording = check_output_path(record)

@@ -12,7 +12,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import TypeVar
 
-from tslp_core.errors import InputError
+from tslp_core.errors import InputError, check_count
 from tslp_core.plugins import Registry
 from tslp_core.progress import progress_bar
 from tslp_core.scene import object_poses
@@ -81,8 +81,7 @@ def map_tasks(
     ``function`` must be picklable (a module-level function or a partial of one) when
     ``workers`` > 1. Results come back in task order as they are ready.
     """
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise InputError(f"workers must be an integer >= 1, got {workers!r}")
+    workers = check_count("workers", workers)
     with progress_bar(len(tasks), unit, enabled=progress) as bar:
         if workers == 1:
             for task in tasks:
