@@ -34,6 +34,7 @@ import rerun as rr
 from rerun.chunk import RrdReader
 
 from tslp_rerun import paths
+from tslp_core.cli import cli
 from tslp_rerun.cli import inspect
 from tslp_rerun.colors import quality_colors
 from tslp_rerun.reader import read_recording
@@ -231,7 +232,7 @@ def test_rerun_cli_verifies_the_file(recorded):
 
 def test_inspect_lists_every_policy_with_its_score(recorded):
     report, _, path = recorded
-    result = CliRunner().invoke(inspect, [str(path)])
+    result = CliRunner().invoke(cli, ["inspect", str(path)])
     assert result.exit_code == 0, result.output
     lines = result.output.splitlines()
     for name in POLICIES:
@@ -247,7 +248,7 @@ def test_inspect_lists_every_policy_with_its_score(recorded):
 
 def test_inspect_json_round_trips(recorded):
     report, _, path = recorded
-    result = CliRunner().invoke(inspect, [str(path), "--json"])
+    result = CliRunner().invoke(cli, ["inspect", str(path), "--json"])
     assert result.exit_code == 0, result.output
     data = json.loads(result.output)
     assert data["policies"] == POLICIES
@@ -272,18 +273,18 @@ def one_line_error(result, *fragments):
 
 
 def test_inspect_refuses_missing_and_foreign_files(tmp_path):
-    one_line_error(CliRunner().invoke(inspect, [str(tmp_path / "nope.rrd")]), "no such recording file")
+    one_line_error(CliRunner().invoke(cli, ["inspect", str(tmp_path / "nope.rrd")]), "no such recording file")
     text = tmp_path / "notes.rrd"
     text.write_text("hello")
-    one_line_error(CliRunner().invoke(inspect, [str(text)]), "not a readable rerun recording")
-    one_line_error(CliRunner().invoke(inspect, [str(tmp_path)]), "is a directory")
+    one_line_error(CliRunner().invoke(cli, ["inspect", str(text)]), "not a readable rerun recording")
+    one_line_error(CliRunner().invoke(cli, ["inspect", str(tmp_path)]), "is a directory")
     other = tmp_path / "other.rrd"
     stream = rr.RecordingStream("someone_else", recording_id="r1")
     stream.save(other)
     stream.log("points", rr.Points3D([[0, 0, 0]]))
     stream.flush()
     stream.disconnect()
-    one_line_error(CliRunner().invoke(inspect, [str(other)]), "application 'someone_else'", "not a tslp recording")
+    one_line_error(CliRunner().invoke(cli, ["inspect", str(other)]), "application 'someone_else'", "not a tslp recording")
 
 
 def test_arm_sets_without_geometry_record_bars_curves_and_odd_policy_names(tmp_path, registry):
@@ -367,7 +368,7 @@ def test_an_unfinished_experiment_leaves_a_readable_file(tmp_path, registry):
     assert not summary.finished and summary.scores == {} and summary.mismatch is None
     assert summary.arm_sets[0].depth_shape == (386, 516)
     assert len(summary.arm_sets[0].curves["tslp-5"].steps) == 3
-    assert "unfinished" in CliRunner().invoke(inspect, [str(path)]).output
+    assert "unfinished" in CliRunner().invoke(cli, ["inspect", str(path)]).output
 
 
 def test_file_stays_small(tmp_path, registry):

@@ -9,7 +9,6 @@ from typing import TYPE_CHECKING
 
 import click
 
-from tslp_core.errors import TslpError
 
 if TYPE_CHECKING:
     from tslp_rerun.reader import ArmSetInfo, RecordingSummary
@@ -26,12 +25,7 @@ def inspect(recording: str, as_json: bool) -> None:
     """
     from tslp_rerun.reader import read_recording
 
-    try:
-        summary = read_recording(recording)
-    except TslpError as exc:
-        error = click.ClickException(str(exc))
-        error.exit_code = 2
-        raise error from None
+    summary = read_recording(recording)  # a TslpError becomes one line and exit 2 in `tslp`
     if as_json:
         click.echo(json.dumps(summary.as_dict(), indent=2))
     else:
