@@ -141,7 +141,9 @@ def test_mesh_file_errors_each_say_what_is_wrong(tmp_path):
         MeshFiles().load(str(notes))
     garbage = tmp_path / "garbage.stl"
     garbage.write_bytes(np.random.default_rng(0).bytes(500))
-    with pytest.raises(InputError, match=r"cannot read mesh file .*garbage\.stl: it is not a valid \.stl file"):
+    # trimesh before 5.2 refuses these bytes; 5.2 reads them as triangles of non-finite numbers
+    unreadable = r"(cannot read mesh file .*garbage\.stl: it is not a valid \.stl file|garbage\.stl: the mesh has no usable faces)"
+    with pytest.raises(InputError, match=unreadable):
         MeshFiles().load(str(garbage))
     empty = tmp_path / "empty.obj"
     empty.write_text("# an obj file with no vertices or faces\n")
