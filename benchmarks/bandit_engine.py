@@ -106,7 +106,7 @@ def main() -> None:
     p = rng.uniform(0.0, 0.9, args.arms)
     q = np.clip(p + rng.normal(0.0, 0.25, args.arms), 0.0, 1.0)
     protocol = EvaluationProtocol(steps=args.steps)
-    unit = RolloutUnit(0, f"ts:S={args.strength}", q, p)
+    unit = RolloutUnit(f"ts:S={args.strength}", q, p)
     draws = args.runs * args.arms * (protocol.steps + len(protocol.eval_steps) * protocol.eval_samples)
 
     chunk = max(1, min(protocol.eval_samples, RAW_DRAWS_PER_CHUNK // (args.runs * args.arms)))

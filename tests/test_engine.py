@@ -13,7 +13,7 @@ FAST = EvaluationProtocol(steps=200, eval_every=10, eval_samples=50)
 
 
 def scores(policy, q, p, runs=50, protocol=FAST, seed=0):
-    return run_unit(RolloutUnit(0, policy, np.asarray(q), np.asarray(p)), runs, protocol, seed).scores
+    return run_unit(RolloutUnit(policy, np.asarray(q), np.asarray(p)), runs, protocol, seed).scores
 
 
 def test_protocol_has_51_evaluations_scaled_to_100():
@@ -25,7 +25,7 @@ def test_protocol_has_51_evaluations_scaled_to_100():
 
 def test_result_shapes(arm_problem):
     q, p = arm_problem
-    result = run_unit(RolloutUnit(0, "tslp-5", q, p), 7, EvaluationProtocol(), 0, keep_history=True)
+    result = run_unit(RolloutUnit("tslp-5", q, p), 7, EvaluationProtocol(), 0, keep_history=True)
     assert result.curves.shape == (7, 51)
     assert result.pulls.shape == (7, 500)
     assert result.posterior_means.shape == (7, 20)
@@ -106,14 +106,14 @@ def test_learning_policies_improve_on_a_clear_problem(policy):
     p = np.full(10, 0.1)
     p[4] = 0.9
     q = np.full(10, 0.5)
-    result = run_unit(RolloutUnit(0, policy, q, p), 20, EvaluationProtocol(steps=300), 0)
+    result = run_unit(RolloutUnit(policy, q, p), 20, EvaluationProtocol(steps=300), 0)
     assert result.curves[:, -1].mean() > result.curves[:, 0].mean() + 0.3
     assert np.mean(result.pulls[:, -50:] == 4) > 0.7
 
 
 def test_same_seed_same_arrays_whatever_the_process_count_or_order(arm_problem):
     q, p = arm_problem
-    units = [RolloutUnit(s, name, q, p) for s in range(2) for name in ("tslp-5", "ucb1", "greedy")]
+    units = [RolloutUnit(name, q, p, (s,)) for s in range(2) for name in ("tslp-5", "ucb1", "greedy")]
     one = run_units(units, 5, FAST, 42, workers=1)
     two = run_units(units, 5, FAST, 42, workers=2)
     backwards = run_units(units[::-1], 5, FAST, 42, workers=1)[::-1]
@@ -130,10 +130,10 @@ def test_policies_share_reward_draws(arm_problem):
     UCB1 (hence two different policy streams) pull identical arms only if their rewards agree."""
     _, p = arm_problem
     q = np.linspace(0.2, 0.8, len(p))  # no ties, so UCB1 never needs its own random stream
-    a = run_unit(RolloutUnit(0, "ucb1:S=5", q, p), 5, FAST, 0)
-    b = run_unit(RolloutUnit(0, "ucb1:S=5.0", q, p), 5, FAST, 0)
+    a = run_unit(RolloutUnit("ucb1:S=5", q, p), 5, FAST, 0)
+    b = run_unit(RolloutUnit("ucb1:S=5.0", q, p), 5, FAST, 0)
     np.testing.assert_array_equal(a.pulls, b.pulls)
-    other_set = run_unit(RolloutUnit(1, "ucb1:S=5", q, p), 5, FAST, 0)
+    other_set = run_unit(RolloutUnit("ucb1:S=5", q, p, (1,)), 5, FAST, 0)
     assert not np.array_equal(a.pulls, other_set.pulls)
 
 

@@ -355,7 +355,7 @@ def test_an_unfinished_experiment_leaves_a_readable_file(tmp_path, registry):
     info = ExperimentInfo("partial0001", "explore", 3, {"record": str(path)}, registry.versions(), ("tslp-5",))
     arm_set = box_arm_set(0, 6, 4)
     protocol = EvaluationProtocol(steps=20)
-    result = run_unit(RolloutUnit(0, "tslp-5", arm_set.prior, arm_set.truth), 2, protocol, 0, keep_history=True)
+    result = run_unit(RolloutUnit("tslp-5", arm_set.prior, arm_set.truth), 2, protocol, 0, keep_history=True)
     registry.hook.tslp_experiment_started(experiment=info)
     registry.hook.tslp_arms_sampled(experiment=info, arm_set=arm_set)
     registry.hook.tslp_policy_evaluated(experiment=info, arm_set=arm_set, policy="tslp-5", result=result)

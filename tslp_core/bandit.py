@@ -13,10 +13,13 @@ Choices that make the comparison between policies fair and low-variance:
 * **Learning rewards are common random numbers.** Rewards come from uniforms u[t, r] that depend
   only on (seed, arm set, step, run): reward = u[t, r] < p[arm]. Every policy on the same arm set
   sees the same u, so two policies that pull the same arm get the same reward.
-* **Work is split into units** of (arm set, policy), all R runs of one policy on one arm set. A
-  unit's streams are derived from (seed, arm set) for the rewards and (seed, arm set, policy name)
-  for the policy's own draws, so results are bit-identical whatever the number of processes and
-  whatever order the units run in.
+* **Work is split into units** of (policy, batch of arm sets): all runs of one policy on every
+  arm set of the batch, as one (R, K) array with a prior row per run (R = sets x runs, set-major).
+  Ten runs on one arm set are too few to vectorise over; a batch of sets gets the engine's speed.
+  The rewards come from streams keyed by (seed, arm set) and the policy's own draws from one
+  stream keyed by (seed, policy name), so results are bit-identical whatever the number of
+  processes and whatever order the units run in; they depend on how sets are batched, which each
+  command fixes from its configuration alone (explore: all its sets; benchmark: one pose).
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from tslp_core.errors import check_count
+from tslp_core.errors import InputError, check_count
 from tslp_core.protocols import Policy
 from tslp_core.seeding import Seed, Stream, generator, name_key
 from tslp_core.types import BanditProblem, FloatArray, IntArray
@@ -75,27 +78,47 @@ class RolloutResult:
     pulls: IntArray
     history: FloatArray | None = None
 
+    def runs(self, start: int, stop: int) -> RolloutResult:
+        """The rollouts ``start:stop`` alone (one arm set's runs out of a batched unit)."""
+        rows = slice(start, stop)
+        return RolloutResult(
+            policy=self.policy,
+            eval_steps=self.eval_steps,
+            curves=self.curves[rows],
+            scores=self.scores[rows],
+            posterior_means=self.posterior_means[rows],
+            pulls=self.pulls[rows],
+            history=None if self.history is None else self.history[:, rows],
+        )
+
+    def split(self, n_sets: int) -> list[RolloutResult]:
+        """One result per arm set of a unit whose rows are ``n_sets`` equal, set-major blocks."""
+        size = len(self.scores) // n_sets
+        return [self.runs(i * size, (i + 1) * size) for i in range(n_sets)]
+
 
 def rollout(
     policy: Policy,
     problem: BanditProblem,
     truth: FloatArray,
-    n_runs: int,
     protocol: EvaluationProtocol,
     *,
     policy_rng: np.random.Generator,
-    reward_rng: np.random.Generator,
+    reward_uniforms: FloatArray,
     name: str = "",
     keep_history: bool = False,
 ) -> RolloutResult:
-    """Run ``n_runs`` rollouts of ``policy`` at once under ``protocol``."""
+    """Run the rollouts of ``policy`` at once under ``protocol``: one per row of ``truth`` (R, K).
+
+    ``reward_uniforms`` (steps, R) decide the learning rewards: ``reward = u[t, r] < p[r, arm]``.
+    """
     truth = np.asarray(truth, dtype=float)
+    n_runs = len(truth)
     steps = protocol.steps
     eval_at = set(protocol.eval_steps.tolist())
     n_evals = len(eval_at)
     rows = np.arange(n_runs)
 
-    uniforms = reward_rng.random((steps, n_runs))
     curves = np.empty((n_runs, n_evals))
     pulls = np.empty((n_runs, steps), dtype=np.int32)
     history = np.empty((n_evals, n_runs, problem.n_arms), dtype=np.float32) if keep_history else None
@@ -105,14 +128,14 @@ def rollout(
     for t in range(steps + 1):
         if t in eval_at:
             actions = policy.sample_actions(protocol.eval_samples, policy_rng)
-            curves[:, e] = truth[actions].mean(axis=1)
+            curves[:, e] = truth[rows[:, None], actions].mean(axis=1)
             if history is not None:
                 history[e] = policy.posterior_mean()
             e += 1
         if t == steps:
             break
         arms = policy.select(policy_rng)
-        rewards = (uniforms[t] < truth[arms]).astype(float)
+        rewards = (reward_uniforms[t] < truth[rows, arms]).astype(float)
         policy.update(arms, rewards)
         pulls[:, t] = arms
     return RolloutResult(
@@ -126,15 +149,37 @@ def rollout(
     )
 
 
+WHOLE_UNIT = 2**32
+"""First element of a policy stream's key: an arm-set index no arm set has, since a policy's
+draws span every arm set of its unit."""
+
+
 @dataclass(frozen=True)
 class RolloutUnit:
     """One unit of work: all runs of one policy (a reference like ``"tslp-5"`` or ``"ts:S=20"``)
-    on one arm set with prior ``q`` and truth ``p``."""
+    on a batch of arm sets with priors ``q`` and truths ``p`` of shape (n_sets, K) (or (K,) for
+    one set). ``set_indices`` name the sets, which key their reward streams (default 0, 1, ...).
+    """
 
-    set_index: int
     policy: str
     prior: FloatArray
     truth: FloatArray
+    set_indices: tuple[int, ...] = ()
+
+    def __post_init__(self) -> None:
+        prior, truth = np.atleast_2d(self.prior), np.atleast_2d(self.truth)
+        if prior.shape != truth.shape or prior.ndim != 2:
+            raise InputError(f"prior and truth must both have shape (n_sets, K), got {prior.shape} and {truth.shape}")
+        indices = tuple(int(i) for i in self.set_indices) or tuple(range(len(prior)))
+        if len(indices) != len(prior):
+            raise InputError(f"{len(indices)} set indices for {len(prior)} arm sets")
+        object.__setattr__(self, "prior", prior)
+        object.__setattr__(self, "truth", truth)
+        object.__setattr__(self, "set_indices", indices)
+
+    @property
+    def n_sets(self) -> int:
+        return len(self.prior)
 
 
 def run_unit(
@@ -144,19 +189,24 @@ def run_unit(
     seed: Seed,
     keep_history: bool = False,
 ) -> RolloutResult:
-    """Run one unit with its own child streams (see the module docstring)."""
+    """Run ``n_runs`` rollouts on every arm set of a unit, with its own child streams (see the
+    module docstring). Rows of the result are set-major: ``result.split(unit.n_sets)`` per set."""
     from tslp_core.components import build_policy  # resolved in the worker process
 
     policy, spec = build_policy(unit.policy)
-    problem = BanditProblem(prior=unit.prior, truth=unit.truth if spec.uses_truth else None)
+    prior = np.repeat(unit.prior, n_runs, axis=0)
+    truth = np.repeat(unit.truth, n_runs, axis=0)
+    uniforms = np.concatenate(
+        [generator(seed, index, Stream.REWARDS).random((protocol.steps, n_runs)) for index in unit.set_indices], axis=1
+    )
+    problem = BanditProblem(prior=prior, truth=truth if spec.uses_truth else None)
     return rollout(
         policy,
         problem,
-        unit.truth,
-        n_runs,
+        truth,
         protocol,
-        policy_rng=generator(seed, unit.set_index, Stream.POLICY, name_key(unit.policy)),
-        reward_rng=generator(seed, unit.set_index, Stream.REWARDS),
+        policy_rng=generator(seed, WHOLE_UNIT, Stream.POLICY, name_key(unit.policy)),
+        reward_uniforms=uniforms,
         name=unit.policy,
         keep_history=keep_history,
     )

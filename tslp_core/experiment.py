@@ -123,19 +123,22 @@ def run_experiment(
     for arm_set in arm_sets:
         hook.tslp_arms_sampled(experiment=info, arm_set=arm_set)
 
-    units = [RolloutUnit(s.index, name, s.prior, s.truth) for s in arm_sets for name in policies]
-    with progress_bar(len(units), "rollouts", enabled=progress) as bar:
+    prior = np.stack([s.prior for s in arm_sets])
+    truth = np.stack([s.truth for s in arm_sets])
+    indices = tuple(s.index for s in arm_sets)
+    units = [RolloutUnit(name, prior, truth, indices) for name in policies]
+    with progress_bar(len(units), "policies", enabled=progress) as bar:
         flat = run_units(
             units, n_runs, protocol, seed, workers=workers, keep_history=keep_history, on_done=lambda _: bar.update()
         )
-    results: dict[str, list[RolloutResult]] = {name: [] for name in policies}
-    for unit, result in zip(units, flat):
-        results[unit.policy].append(result)
+    results: dict[str, list[RolloutResult]] = {
+        unit.policy: result.split(len(arm_sets)) for unit, result in zip(units, flat)
+    }
     for i, arm_set in enumerate(arm_sets):
         for name in policies:
             hook.tslp_policy_evaluated(experiment=info, arm_set=arm_set, policy=name, result=results[name][i])
 
-    mismatch = prior_mismatch(np.stack([s.prior for s in arm_sets]), np.stack([s.truth for s in arm_sets]))
+    mismatch = prior_mismatch(prior, truth)
     report = BanditReport(info, list(arm_sets), results, mismatch)
     hook.tslp_experiment_finished(experiment=info, summary=report.summary())
     return report

@@ -78,7 +78,7 @@ class Policy(Protocol):
     """
 
     def reset(self, problem: BanditProblem, n_runs: int) -> None:
-        """Start R = ``n_runs`` fresh runs on ``problem``."""
+        """Start R = ``n_runs`` fresh runs on ``problem``, whose arrays have one row per run."""
 
     def select(self, rng: np.random.Generator) -> IntArray:
         """The arm to pull in each run: int array of shape (R,)."""

@@ -145,15 +145,19 @@ class PlacedObject:
 
 @dataclass(frozen=True)
 class BanditProblem:
-    """What a policy may know about K arms: the prior ``q`` (K,) and, only for policies that
-    declare ``uses_truth``, the hidden success probabilities ``p`` (K,)."""
+    """What a policy may know about the K arms of its R runs: the prior ``q`` (R, K) and, only for
+    policies that declare ``uses_truth``, the hidden success probabilities ``p`` (R, K).
+
+    Each run has its own row, since the engine batches the runs of many arm sets into one array;
+    runs on the same arm set have equal rows.
+    """
 
     prior: FloatArray
     truth: FloatArray | None = None
 
     @property
     def n_arms(self) -> int:
-        return len(self.prior)
+        return self.prior.shape[-1]
 
 
 @dataclass(frozen=True)

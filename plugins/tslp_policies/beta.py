@@ -17,8 +17,9 @@ class BetaPosteriorPolicy:
 
     def reset(self, problem: BanditProblem, n_runs: int) -> None:
         alpha, beta = beta_prior(problem.prior, self.S)
-        self.alpha = np.repeat(alpha[None, :], n_runs, axis=0)
-        self.beta = np.repeat(beta[None, :], n_runs, axis=0)
+        shape = (n_runs, problem.n_arms)
+        self.alpha = np.broadcast_to(alpha, shape).copy()
+        self.beta = np.broadcast_to(beta, shape).copy()
         self._rows = np.arange(n_runs)
         self.t = 0
 

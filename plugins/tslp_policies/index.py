@@ -76,9 +76,9 @@ class UCB1(IndexPolicy):
         self.S = float(S)
 
     def reset(self, problem: BanditProblem, n_runs: int) -> None:
-        q = np.clip(problem.prior, *PRIOR_CLIP)
-        self.pulls = np.full((n_runs, problem.n_arms), self.S)
-        self.wins = np.repeat((self.S * q)[None, :], n_runs, axis=0)
+        shape = (n_runs, problem.n_arms)
+        self.pulls = np.full(shape, self.S)
+        self.wins = np.broadcast_to(self.S * np.clip(problem.prior, *PRIOR_CLIP), shape).copy()
         self._rows = np.arange(n_runs)
 
     def update(self, arms: IntArray, rewards: FloatArray) -> None:
