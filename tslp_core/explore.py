@@ -15,85 +15,20 @@ from typing import Any
 
 import numpy as np
 
+from tslp_core.arms import build_world, sample_arm_sets
 from tslp_core.bandit import EvaluationProtocol
-from tslp_core.components import build
-from tslp_core.errors import InputError, PluginError, check_count
+from tslp_core.errors import InputError, check_count
 from tslp_core.experiment import PAPER_POLICIES, BanditReport, check_policies, run_experiment
 from tslp_core.objects import ObjectModel
 from tslp_core.plugins import Registry, get_registry
-from tslp_core.progress import progress_bar
-from tslp_core.protocols import Gripper, PriorModel, QualityOracle, Sampler
 from tslp_core.scene import Camera, check_fits, place_object, render_depth
-from tslp_core.seeding import Stream, check_seed, seed_sequence
-from tslp_core.types import ArmSet, FloatArray, Observation, PlacedObject
+from tslp_core.seeding import check_seed
+from tslp_core.types import FloatArray, Observation, PlacedObject
 from tslp_core.world import load_object
 
 DEFAULT_OBJECT = "random-urdfs/990"
 """The default object: a test-split object (never seen by the shipped GQ-CNN) in whose most
 probable pose the network's prior is visibly imperfect (see the README)."""
-
-
-@dataclass(frozen=True)
-class World:
-    """The components of one simulated exploration."""
-
-    gripper: Gripper
-    sampler: Sampler
-    prior: PriorModel
-    oracle: QualityOracle
-
-
-def build_world(
-    *, gripper: str = "yumi", sampler: str = "antipodal", prior: str = "gqcnn", oracle: str = "wrench",
-    registry: Registry | None = None,
-) -> World:
-    """Build the named components (references may carry parameters: ``antipodal:friction=0.4``)."""
-    registry = registry or get_registry()
-    hand = build("gripper", gripper, registry=registry)
-    return World(
-        gripper=hand,
-        sampler=build("sampler", sampler, hand, registry=registry),
-        prior=build("prior", prior, registry=registry),
-        oracle=build("oracle", oracle, hand, registry=registry),
-    )
-
-
-def check_probabilities(values: Any, n: int, who: str) -> FloatArray:
-    """A plugin's output must be n finite values in [0, 1]; say which plugin broke the rule."""
-    array = np.asarray(values, dtype=float)
-    if array.shape != (n,):
-        raise PluginError(f"{who} returned shape {array.shape} for {n} grasps; expected ({n},)")
-    if not np.all(np.isfinite(array) & (array >= 0) & (array <= 1)):
-        raise PluginError(f"{who} returned values that are NaN or outside [0, 1]")
-    return array
-
-
-def sample_arm_sets(
-    observation: Observation,
-    placed: PlacedObject,
-    world: World,
-    *,
-    n_sets: int,
-    n_arms: int,
-    seed: int,
-    progress: bool = False,
-) -> list[ArmSet]:
-    """``n_sets`` independent sets of ``n_arms`` grasps with their prior q and truth p.
-
-    Set i draws its grasps and its oracle perturbations from streams keyed by (seed, i), so a set
-    does not change when more sets are asked for.
-    """
-    arm_sets = []
-    with progress_bar(n_sets, "arm sets", enabled=progress) as bar:
-        for index in range(n_sets):
-            grasps = world.sampler.sample(observation, n_arms, seed=seed_sequence(seed, index, Stream.SAMPLER))
-            prior = check_probabilities(world.prior.score(observation, grasps), n_arms, "prior model")
-            truth = check_probabilities(
-                world.oracle.quality(placed, grasps, seed=seed_sequence(seed, index, Stream.ORACLE)), n_arms, "oracle"
-            )
-            arm_sets.append(ArmSet(index, prior, truth, grasps=grasps, observation=observation, placed=placed))
-            bar.update()
-    return arm_sets
 
 
 def check_output_path(path: str | os.PathLike[str] | None) -> Path | None:

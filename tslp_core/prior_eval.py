@@ -14,7 +14,7 @@ from functools import lru_cache, partial
 import numpy as np
 
 from tslp_core.errors import InputError
-from tslp_core.explore import World, build_world, sample_arm_sets
+from tslp_core.arms import World, build_world, sample_arm_sets
 from tslp_core.metrics import prior_mismatch
 from tslp_core.scene import Camera, place_object, render_depth
 from tslp_core.seeding import name_key, seed_sequence
