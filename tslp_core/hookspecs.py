@@ -18,6 +18,8 @@ if TYPE_CHECKING:
     import click
 
     from tslp_core.bandit import RolloutResult
+    from tslp_core.benchmark.pose import PoseOutcome
+    from tslp_core.benchmark.report import BenchmarkReport
     from tslp_core.specs import (
         GripperSpec,
         ObjectSourceSpec,
@@ -165,5 +167,50 @@ def tslp_experiment_finished(experiment: ExperimentInfo, summary: dict[str, Any]
 
     :param experiment: the experiment that finished.
     :param summary: JSON-serialisable summary (per-policy score statistics, prior mismatch).
+    :return: nothing.
+    """
+
+
+# ---------------------------------------------------------------------------------------------
+# Benchmark events: called during ``tslp benchmark``, in this order. A benchmark runs many poses
+# in worker processes and fires none of the single-experiment events above.
+# ---------------------------------------------------------------------------------------------
+
+
+@hookspec
+def tslp_benchmark_started(experiment: ExperimentInfo, n_poses: int, n_todo: int) -> None:
+    """A benchmark (or its resumption) is about to run its poses.
+
+    Called once, in the process that stores the results, after every check has passed.
+
+    :param experiment: id (the configuration's digest), command ``"benchmark"``, seed,
+        configuration (``config["record"]`` is where a recording is wanted, or None), versions.
+    :param n_poses: poses in the selection.
+    :param n_todo: poses this run will do (fewer than ``n_poses`` when resuming).
+    :return: nothing.
+    """
+
+
+@hookspec
+def tslp_pose_finished(experiment: ExperimentInfo, outcome: PoseOutcome) -> None:
+    """One pose is done, skipped or failed, and its results are stored.
+
+    Called once per pose run, in the order the poses finish (not the selection's order).
+
+    :param experiment: the benchmark it belongs to.
+    :param outcome: the pose, its status and reason, M per arm set and every policy's scores.
+    :return: nothing.
+    """
+
+
+@hookspec
+def tslp_benchmark_finished(experiment: ExperimentInfo, report: BenchmarkReport) -> None:
+    """A benchmark has finished and its report is written.
+
+    Called once, after the last pose; the report covers every complete pose in the folder, those
+    of earlier interrupted runs included.
+
+    :param experiment: the benchmark that finished.
+    :param report: Table I, scores by prior mismatch, mean learning curves, per-pose summaries.
     :return: nothing.
     """

@@ -25,6 +25,7 @@ class Stream:
     SAMPLER = 2  # the grasps of an arm set
     ORACLE = 3  # the perturbations of the quality oracle
     RENDER = 4  # depth-image noise
+    SELECTION = 5  # which poses a benchmark draws from its selection (no arm set: key (SELECTION,))
 
 
 def check_seed(seed: object) -> int:

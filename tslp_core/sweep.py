@@ -65,7 +65,7 @@ def pose_tasks(
     return tasks, skipped
 
 
-def _one_thread_each() -> None:
+def one_thread_each() -> None:
     """Pool workers share the cores: each runs torch on one thread (two workers with two torch
     threads each ran a GQ-CNN sweep 2.6 times slower than one worker)."""
     torch = sys.modules.get("torch")
@@ -88,7 +88,7 @@ def map_tasks(
                 yield function(task)
                 bar.update()
             return
-        with ProcessPoolExecutor(max_workers=workers, initializer=_one_thread_each) as pool:
+        with ProcessPoolExecutor(max_workers=workers, initializer=one_thread_each) as pool:
             for result in pool.map(function, tasks, chunksize=1):
                 yield result
                 bar.update()

@@ -23,6 +23,9 @@ The plugin sees experiments only through the event hooks. Entity layout (``<i>``
 - ``arm_sets/<i>/policies/<policy>/curve``: Scalars on ``step``, mean over runs
 - ``arm_sets/<i>/policies/<policy>/posterior``: BarChart on ``step``, posterior mean of every arm
 
+A benchmark (``tslp benchmark``) is recorded once, when it finishes, from its report: see
+:mod:`tslp_rerun.benchmark` for that layout.
+
 Recording properties: ``experiment`` (id, command, seed, policies, configuration as JSON,
 versions), ``plugins`` (names and "distribution version"), ``summary`` (the summary JSON and
 the scores as arrays). Posteriors are recorded only for experiments run with ``keep_history``.
@@ -41,6 +44,7 @@ if TYPE_CHECKING:
     import click
 
     from tslp_core.bandit import RolloutResult
+    from tslp_core.benchmark.report import BenchmarkReport
     from tslp_core.types import ArmSet, ExperimentInfo
     from tslp_rerun.recorder import ExperimentRecorder
 
@@ -114,3 +118,13 @@ def tslp_register_commands(cli: click.Group) -> None:
     from tslp_rerun.cli import inspect
 
     cli.add_command(inspect)
+
+
+@hookimpl
+def tslp_benchmark_finished(experiment: ExperimentInfo, report: BenchmarkReport) -> None:
+    path = record_path(experiment.config)
+    if path is None:
+        return
+    from tslp_rerun.benchmark import record_benchmark
+
+    record_benchmark(experiment, report, path)

@@ -57,7 +57,7 @@ class ExperimentRecorder:
         self.sets: dict[int, _ArmSetState] = {}
         self.curves: dict[str, list[np.ndarray]] = {name: [] for name in experiment.policies}
         self.eval_steps: np.ndarray | None = None
-        self._send_properties()
+        send_properties(self.rec, experiment)
         self._event(0, f"experiment {experiment.experiment_id} started: tslp {experiment.command}, seed "
                        f"{experiment.seed}, policies {', '.join(experiment.policies)}")
 
@@ -144,23 +144,6 @@ class ExperimentRecorder:
 
     # -- pieces ----------------------------------------------------------------------------------
 
-    def _send_properties(self) -> None:
-        info = self.experiment
-        self.rec.send_recording_name(f"tslp {info.command} {info.experiment_id}")
-        self.rec.send_property(paths.PROPERTY_EXPERIMENT, rr.AnyValues(
-            experiment_id=info.experiment_id,
-            command=info.command,
-            seed=info.seed,
-            policies=list(info.policies),
-            config=json.dumps(info.config, sort_keys=True, default=str),
-            tslp_version=tslp_core.__version__,
-            rerun_sdk_version=rr.__version__,
-        ))
-        names = sorted(info.plugins)
-        self.rec.send_property(paths.PROPERTY_PLUGINS, rr.AnyValues(
-            names=names, versions=[info.plugins[n] for n in names]
-        ))
-
     def _log_object(self, i: int, placed: PlacedObject, observation: Observation | None) -> None:
         mesh = placed.mesh
         self._static(paths.object_mesh(i), rr.Mesh3D(
@@ -220,14 +203,7 @@ class ExperimentRecorder:
         )
 
     def _curve(self, entity: str, policy: str, steps: np.ndarray, values: np.ndarray) -> None:
-        position = self.experiment.policies.index(policy)
-        self._static(entity, rr.SeriesLines(names=policy, colors=series_color(position), widths=2.0))
-        self.rec.send_columns(
-            entity,
-            indexes=[rr.TimeColumn(paths.STEP_TIMELINE, sequence=steps)],
-            columns=rr.Scalars.columns(scalars=values),
-            strict=True,
-        )
+        log_curve(self.rec, entity, policy, self.experiment.policies.index(policy), steps, values)
 
     def _event(self, step: int, text: str) -> None:
         """One line of the event log, at wall-clock time and at a learning step (0 before any
@@ -293,3 +269,33 @@ def summary_values(summary: dict[str, Any]) -> dict[str, Any]:
         "mismatch_mean": np.nan if mismatch.get("mean") is None else float(mismatch["mean"]),
         "mismatch_per_set": np.array(per_set, dtype=float),
     }
+
+
+def send_properties(rec: rr.RecordingStream, info: ExperimentInfo) -> None:
+    """The recording's name and its ``experiment`` and ``plugins`` properties."""
+    rec.send_recording_name(f"tslp {info.command} {info.experiment_id}")
+    rec.send_property(paths.PROPERTY_EXPERIMENT, rr.AnyValues(
+        experiment_id=info.experiment_id,
+        command=info.command,
+        seed=info.seed,
+        policies=list(info.policies),
+        config=json.dumps(info.config, sort_keys=True, default=str),
+        tslp_version=tslp_core.__version__,
+        rerun_sdk_version=rr.__version__,
+    ))
+    names = sorted(info.plugins)
+    rec.send_property(paths.PROPERTY_PLUGINS, rr.AnyValues(
+        names=names, versions=[info.plugins[n] for n in names]
+    ))
+
+
+def log_curve(rec: rr.RecordingStream, entity: str, policy: str, position: int, steps: np.ndarray,
+              values: np.ndarray) -> None:
+    """A learning curve on the ``step`` timeline, in the colour of the policy's ``position``."""
+    rec.log(entity, rr.SeriesLines(names=policy, colors=series_color(position), widths=2.0), static=True, strict=True)
+    rec.send_columns(
+        entity,
+        indexes=[rr.TimeColumn(paths.STEP_TIMELINE, sequence=steps)],
+        columns=rr.Scalars.columns(scalars=values),
+        strict=True,
+    )

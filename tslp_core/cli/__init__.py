@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from tslp_core.cli import bandit, explore, plugins, world  # noqa: F401  (each module adds its commands)
+from tslp_core.cli import bandit, benchmark, explore, plugins, world  # noqa: F401  (each module adds its commands)
 from tslp_core.cli.base import cli, registry
 
 registry.hook.tslp_register_commands(cli=cli)

@@ -92,6 +92,27 @@ def cli() -> None:
         )
 
 
+def component_options(func: Any) -> Any:
+    """The options that choose the simulated world: hand, sampler, prior, oracle and arm counts."""
+    options = [
+        click.option("--gripper", type=ComponentChoice("gripper"), default="yumi", show_default=True,
+                     help="The hand (name or name:key=value)."),
+        click.option("--sampler", type=ComponentChoice("sampler"), default="antipodal", show_default=True,
+                     help="Proposes the arms on the depth image (e.g. antipodal:friction_coef=0.4)."),
+        click.option("--prior", type=ComponentChoice("prior"), default="gqcnn", show_default=True,
+                     help="Gives q, the prior of every arm (e.g. gqcnn:model_path=my.pt)."),
+        click.option("--oracle", type=ComponentChoice("oracle"), default="wrench", show_default=True,
+                     help="Gives p, the hidden truth (e.g. wrench:translation_sigma=0.005)."),
+        click.option("--arms", type=click.IntRange(min=2), default=100, show_default=True,
+                     help="Grasps (arms) per arm set."),
+        click.option("--arm-sets", type=click.IntRange(min=1), default=10, show_default=True,
+                     help="Independently sampled arm sets."),
+    ]
+    for option in reversed(options):
+        func = option(func)
+    return func
+
+
 def protocol_options(func: Any) -> Any:
     """The options shared by every command that runs the evaluation protocol."""
     options = [

@@ -10,7 +10,7 @@ from pathlib import Path
 import click
 
 from tslp_core.bandit import EvaluationProtocol
-from tslp_core.cli.base import ComponentChoice, cli, protocol_options
+from tslp_core.cli.base import cli, component_options, protocol_options
 from tslp_core.cli.world import source_params
 from tslp_core.explore import DEFAULT_OBJECT, ExploreResult, explore
 
@@ -58,17 +58,7 @@ def format_explore(result: ExploreResult) -> str:
 @click.option("--pose", type=click.IntRange(min=0), default=0, show_default=True,
               help="Stable pose index (0 = most probable; see `tslp observe OBJECT`).")
 @click.option("--scale", type=float, default=None, help="Mesh files: factor from file units to metres.")
-@click.option("--gripper", type=ComponentChoice("gripper"), default="yumi", show_default=True,
-              help="The hand (name or name:key=value).")
-@click.option("--sampler", type=ComponentChoice("sampler"), default="antipodal", show_default=True,
-              help="Proposes the arms on the depth image (e.g. antipodal:friction_coef=0.4).")
-@click.option("--prior", type=ComponentChoice("prior"), default="gqcnn", show_default=True,
-              help="Gives q, the prior of every arm (e.g. gqcnn:model_path=my.pt).")
-@click.option("--oracle", type=ComponentChoice("oracle"), default="wrench", show_default=True,
-              help="Gives p, the hidden truth (e.g. wrench:translation_sigma=0.005).")
-@click.option("--arms", type=click.IntRange(min=2), default=100, show_default=True, help="Grasps (arms) per arm set.")
-@click.option("--arm-sets", type=click.IntRange(min=1), default=10, show_default=True,
-              help="Independently sampled arm sets.")
+@component_options
 @click.option("--out", type=click.Path(path_type=Path), default=None,
               help="Recording file (.rrd); default tslp-<object>-pose<N>-seed<S>.rrd here.")
 @click.option("--no-record", is_flag=True, help="Write no recording.")

@@ -1,0 +1,99 @@
+"""A benchmark's recording: the report of many poses, not their rollouts.
+
+Entity layout (``<policy>`` escaped as one path part):
+
+- ``summary``: TextDocument, the report (Table I, score by prior mismatch, skipped poses)
+- ``policies/<policy>/curve``: Scalars on ``step``, the mean learning curve over every run
+- ``mismatch/histogram``: BarChart, poses per M bin of width 0.025 from 0 (Fig. 3a)
+- ``by_mismatch/<policy>``: BarChart, mean score per M bin of width 0.05 that holds poses (Fig. 3b)
+- ``poses/mismatch``: BarChart, M of every done pose, poses ordered by M
+- ``poses/score/<policy>``: BarChart, the policy's mean score on every pose, same order
+- ``poses/table``: TextDocument, one line per pose (object, pose, M, scores), same order
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from tslp_core.benchmark.report import BenchmarkReport
+from tslp_core.types import ExperimentInfo
+from tslp_rerun import paths
+from tslp_rerun.recorder import APPLICATION_ID, log_curve, send_properties
+
+HISTOGRAM_BIN = 0.025
+MISMATCH_HISTOGRAM = "mismatch/histogram"
+POSE_MISMATCH = "poses/mismatch"
+POSE_TABLE = "poses/table"
+
+
+def pose_score(policy: str) -> str:
+    return f"poses/score/{rr.escape_entity_path_part(policy)}"
+
+
+def bin_score(policy: str) -> str:
+    return f"by_mismatch/{rr.escape_entity_path_part(policy)}"
+
+
+def record_benchmark(experiment: ExperimentInfo, report: BenchmarkReport, path: Path) -> None:
+    """Write the whole recording at once, from the finished report."""
+    rec = rr.RecordingStream(APPLICATION_ID, recording_id=experiment.experiment_id)
+    rec.save(path, default_blueprint=_blueprint(report))
+    send_properties(rec, experiment)
+    rec.log(paths.SUMMARY, rr.TextDocument(report.markdown(), media_type=rr.MediaType.MARKDOWN), static=True)
+    for position, (policy, curve) in enumerate(report.curves.items()):
+        log_curve(rec, paths.mean_curve(policy), policy, position, report.eval_steps, 100 * np.asarray(curve, float))
+
+    poses = sorted(report.pose_summaries, key=lambda p: (np.nan_to_num(p.mismatch, nan=2.0), p.object, p.pose))
+    m = report.pose_mismatch
+    counts, _ = np.histogram(m, bins=np.arange(0.0, 1.0 + HISTOGRAM_BIN, HISTOGRAM_BIN))
+    rec.log(MISMATCH_HISTOGRAM, rr.BarChart(counts.astype(np.int64), color=(76, 114, 176)), static=True)
+    rec.log(POSE_MISMATCH, rr.BarChart(np.array([p.mismatch for p in poses], np.float32)), static=True)
+    for policy in report.policies:
+        rec.log(pose_score(policy), rr.BarChart(np.array([p.scores[policy] for p in poses], np.float32)), static=True)
+        rec.log(bin_score(policy), rr.BarChart(np.array([b.means[policy] for b in report.by_mismatch], np.float32)),
+                static=True)
+    rec.log(POSE_TABLE, rr.TextDocument(_pose_table(report, poses), media_type=rr.MediaType.MARKDOWN), static=True)
+    rec.flush()
+    rec.disconnect()
+
+
+def _pose_table(report: BenchmarkReport, poses) -> str:
+    lines = [
+        "Poses ordered by prior mismatch M; bar i of the pose charts is line i here.",
+        "",
+        "| # | object | pose | M | " + " | ".join(report.policies) + " |",
+        "| ---: | --- | ---: | ---: |" + " ---: |" * len(report.policies),
+    ]
+    for i, p in enumerate(poses):
+        scores = " | ".join(f"{p.scores[name]:.1f}" for name in report.policies)
+        lines.append(f"| {i} | {p.object} | {p.pose} | {p.mismatch:.3f} | {scores} |")
+    return "\n".join(lines)
+
+
+def _blueprint(report: BenchmarkReport) -> rrb.Blueprint:
+    bins = ", ".join(f"[{b.low:.2f}, {b.high:.2f})" for b in report.by_mismatch)
+    overview = rrb.Horizontal(
+        rrb.TimeSeriesView(origin=paths.POLICIES, name="mean learning curves (% of the best arm's p)"),
+        rrb.TextDocumentView(origin=paths.SUMMARY, name="report"),
+        column_shares=[3, 2], name="overview",
+    )
+    mismatch = rrb.Horizontal(
+        rrb.BarChartView(origin=MISMATCH_HISTOGRAM, name=f"poses per M bin of {HISTOGRAM_BIN} from 0 (Fig. 3a)"),
+        rrb.Tabs(*(rrb.BarChartView(origin=bin_score(p), name=f"{p} by M bin") for p in report.policies),
+                 name=f"mean score per M bin: {bins}"),
+        name="prior mismatch",
+    )
+    per_pose = rrb.Horizontal(
+        rrb.Tabs(
+            rrb.BarChartView(origin=POSE_MISMATCH, name="M per pose"),
+            *(rrb.BarChartView(origin=pose_score(p), name=f"{p} per pose") for p in report.policies),
+        ),
+        rrb.TextDocumentView(origin=POSE_TABLE, name="poses"),
+        name="poses",
+    )
+    return rrb.Blueprint(rrb.Tabs(overview, mismatch, per_pose, name="tslp benchmark"),
+                         rrb.TimePanel(timeline=paths.STEP_TIMELINE), collapse_panels=False)
