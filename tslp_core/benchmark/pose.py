@@ -22,7 +22,7 @@ from tslp_core.arms import SampledArms, World, build_world, sample_arms, score_p
 from tslp_core.bandit import RolloutUnit, run_unit
 from tslp_core.benchmark.armcache import ArmCache, entry_key
 from tslp_core.benchmark.config import BenchmarkConfig
-from tslp_core.errors import InputError
+from tslp_core.errors import InputError, PluginError
 from tslp_core.metrics import prior_mismatch
 from tslp_core.scene import Camera, place_object, render_depth
 from tslp_core.seeding import name_key, seed_sequence
@@ -114,6 +114,8 @@ def run_pose(task: PoseTask, config: BenchmarkConfig, cache_dir: str | None) -> 
         if stage == world.label("sampler"):  # the sampler found fewer than K grasps
             return _skipped(task, f"{stage}: {exc}", start)
         return PoseOutcome(task, FAILED, f"{stage}: {exc}", time.perf_counter() - start)
+    except PluginError as exc:  # its message names the plugin
+        return PoseOutcome(task, FAILED, str(exc), time.perf_counter() - start)
     except Exception as exc:  # a plugin's fault must not end an overnight run: report it by name
         message = " ".join(str(exc).split())
         return PoseOutcome(task, FAILED, f"{stage}: {type(exc).__name__}: {message}", time.perf_counter() - start)

@@ -96,6 +96,7 @@ class ResultStore:
                     f"{store.folder} already holds this benchmark ({done} of {n_poses} poses done); "
                     "pass --resume to finish it, or choose another --out"
                 )
+            store._remove_temporaries()
             return store
         if store.folder.is_dir() and any(store.folder.iterdir()):
             raise InputError(f"--out {store.folder} is not empty and holds no benchmark; choose a new or empty folder")
@@ -108,6 +109,12 @@ class ResultStore:
             "tslp_version": __version__, "config": config.to_dict(), "digest": config.digest(), "poses": n_poses,
         }, indent=2).encode())
         return store
+
+    def _remove_temporaries(self) -> None:
+        """Parts a killed run was writing: hidden, never read, and rewritten by the resumed run."""
+        for table in TABLES:
+            for leftover in (self.folder / table).glob(".*.tmp"):
+                leftover.unlink(missing_ok=True)
 
     def manifest(self) -> dict[str, Any]:
         path = self.folder / MANIFEST
