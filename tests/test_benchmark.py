@@ -195,6 +195,8 @@ def test_an_unreachable_ray_address_is_refused_quickly(tmp_path):
 
 @pytest.mark.parametrize(("args", "message"), [
     (["--objects", "random-urdfs:nosuch"], "random-urdfs has splits train and test, not 'nosuch'"),
+    (["--objects", "mesh"], "'mesh' names no objects; list them with `tslp objects`"),
+    (["--objects", " "], "objects: give a selection such as random-urdfs:test"),
     (["--objects", "random-urdfs/010", "--poses", "0"], "0 poses: ask for at least 1, or for all"),
     (["--objects", "random-urdfs/010", "--poses", "500"], "--poses 500: random-urdfs/010 has only"),
     (["--objects", "random-urdfs/010", "--poses", "some"], "'some' is neither a number of poses nor 'all'"),
