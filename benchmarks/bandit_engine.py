@@ -4,8 +4,9 @@
     R runs, 500 steps, 51 evaluations x 100 actions: one draw per arm per action), per second of
     the engine, divided by the throughput of raw ``numpy.random.Generator.beta`` drawing all of
     them on the same array shapes. 1.0 means the engine costs no more than drawing every sample.
-    The engine's evaluations draw fewer samples than that, exactly
-    (:mod:`tslp_core.beta_argmax`), so the ratio can exceed 1. Goal: >= 0.8.
+    The engine's evaluations and learning steps draw fewer samples than that, exactly
+    (:mod:`tslp_core.beta_argmax`), so the ratio can exceed 1. Goal: >= 0.8. One pose of the
+    paper's protocol, all 7 policies, is timed by `benchmarks/pose_bandit.py`.
 (b) Speed-up over a per-run scalar Python loop written the way SMPyBandits writes its policies
     (one posterior object per arm, an index computed arm by arm, random tie-breaking with
     ``choice``), same protocol. The loop runs a few runs and its time is scaled to R runs.
