@@ -4,8 +4,8 @@ Entity layout (``<policy>`` escaped as one path part):
 
 - ``summary``: TextDocument, the report (Table I, score by prior mismatch, skipped poses)
 - ``policies/<policy>/curve``: Scalars on ``step``, the mean learning curve over every run
-- ``mismatch/histogram``: BarChart, poses per M bin of width 0.025 from 0 (Fig. 3a)
-- ``by_mismatch/<policy>``: BarChart, mean score per M bin of width 0.05 that holds poses (Fig. 3b)
+- ``mismatch/histogram``: BarChart over M, poses per bin of width 0.025 (Fig. 3a)
+- ``by_mismatch/<policy>``: BarChart over M, mean score per bin of width 0.05 that holds poses (Fig. 3b)
 - ``poses/mismatch``: BarChart, M of every done pose, poses ordered by M
 - ``poses/score/<policy>``: BarChart, the policy's mean score on every pose, same order
 - ``poses/table``: TextDocument, one line per pose (object, pose, M, scores), same order
@@ -49,13 +49,18 @@ def record_benchmark(experiment: ExperimentInfo, report: BenchmarkReport, path: 
 
     poses = sorted(report.pose_summaries, key=lambda p: (np.nan_to_num(p.mismatch, nan=2.0), p.object, p.pose))
     m = report.pose_mismatch
-    counts, _ = np.histogram(m, bins=np.arange(0.0, 1.0 + HISTOGRAM_BIN, HISTOGRAM_BIN))
-    rec.log(MISMATCH_HISTOGRAM, rr.BarChart(counts.astype(np.int64), color=(76, 114, 176)), static=True)
+    counts, edges = np.histogram(m, bins=np.arange(0.0, 1.0 + HISTOGRAM_BIN, HISTOGRAM_BIN))
+    shown = slice(0, int(np.flatnonzero(counts).max()) + 2 if counts.any() else 1)  # up to the last full bin
+    rec.log(MISMATCH_HISTOGRAM, rr.BarChart(
+        counts[shown].astype(np.int64), abscissa=(edges[:-1] + HISTOGRAM_BIN / 2)[shown],
+        widths=np.full(len(counts[shown]), HISTOGRAM_BIN * 0.9), color=(76, 114, 176)), static=True)
     rec.log(POSE_MISMATCH, rr.BarChart(np.array([p.mismatch for p in poses], np.float32)), static=True)
     for policy in report.policies:
         rec.log(pose_score(policy), rr.BarChart(np.array([p.scores[policy] for p in poses], np.float32)), static=True)
-        rec.log(bin_score(policy), rr.BarChart(np.array([b.means[policy] for b in report.by_mismatch], np.float32)),
-                static=True)
+        rec.log(bin_score(policy), rr.BarChart(
+            np.array([b.means[policy] for b in report.by_mismatch], np.float32),
+            abscissa=np.array([(b.low + b.high) / 2 for b in report.by_mismatch]),
+            widths=np.array([(b.high - b.low) * 0.9 for b in report.by_mismatch], np.float32)), static=True)
     rec.log(POSE_TABLE, rr.TextDocument(_pose_table(report, poses), media_type=rr.MediaType.MARKDOWN), static=True)
     rec.flush()
     rec.disconnect()
@@ -77,20 +82,24 @@ def _pose_table(report: BenchmarkReport, poses) -> str:
 def _blueprint(report: BenchmarkReport) -> rrb.Blueprint:
     bins = ", ".join(f"[{b.low:.2f}, {b.high:.2f})" for b in report.by_mismatch)
     overview = rrb.Horizontal(
-        rrb.TimeSeriesView(origin=paths.POLICIES, name="mean learning curves (% of the best arm's p)"),
+        rrb.TimeSeriesView(
+            origin=paths.POLICIES, name="mean learning curves: mean true p of the actions (%)",
+            axis_y=rrb.ScalarAxis(range=(0.0, 100.0)),
+            plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.RightBottom),  # below the curves' ends
+        ),
         rrb.TextDocumentView(origin=paths.SUMMARY, name="report"),
         column_shares=[3, 2], name="overview",
     )
     mismatch = rrb.Horizontal(
-        rrb.BarChartView(origin=MISMATCH_HISTOGRAM, name=f"poses per M bin of {HISTOGRAM_BIN} from 0 (Fig. 3a)"),
-        rrb.Tabs(*(rrb.BarChartView(origin=bin_score(p), name=f"{p} by M bin") for p in report.policies),
+        rrb.BarChartView(origin=MISMATCH_HISTOGRAM, name=f"poses against prior mismatch M, bins of {HISTOGRAM_BIN} (Fig. 3a)"),
+        rrb.Tabs(*(rrb.BarChartView(origin=bin_score(p), name=f"{p}: mean score against M") for p in report.policies),
                  name=f"mean score per M bin: {bins}"),
         name="prior mismatch",
     )
     per_pose = rrb.Horizontal(
         rrb.Tabs(
-            rrb.BarChartView(origin=POSE_MISMATCH, name="M per pose"),
-            *(rrb.BarChartView(origin=pose_score(p), name=f"{p} per pose") for p in report.policies),
+            rrb.BarChartView(origin=POSE_MISMATCH, name="M per pose (poses ordered by M)"),
+            *(rrb.BarChartView(origin=pose_score(p), name=f"{p}: score per pose (ordered by M)") for p in report.policies),
         ),
         rrb.TextDocumentView(origin=POSE_TABLE, name="poses"),
         name="poses",

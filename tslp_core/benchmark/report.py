@@ -121,7 +121,9 @@ class BenchmarkReport:
         m = self.pose_mismatch
         parts = [
             f"objects: {self.config.objects}; {self.counts_line()}",
-            f"prior mismatch M over done poses: mean {m.mean():.3f}, median {np.median(m):.3f}" if m.size else "",
+            "",
+            f"prior mismatch M over done poses: mean {m.mean():.3f}, median {np.median(m):.3f}" if m.size
+            else "prior mismatch M: undefined on every done pose (constant q or p)",
             "",
             self.table_one_markdown(),
             "",
