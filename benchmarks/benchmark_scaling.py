@@ -1,10 +1,11 @@
 """Speed and scale of ``tslp benchmark``, as ratios against baselines measured in the same run.
 
 (a) The bandit part of one pose under the full protocol (7 Table I policies x 10 arm sets x 10
-    runs, 500 steps, 51 evaluations of 100 actions) on one core, in seconds, and as a ratio to
-    drawing with plain ``Generator.beta`` every Beta variate that protocol calls for on the five
-    Thompson-sampling policies (same shapes, same run). Arm sets are real: test-split poses,
-    antipodal grasps, GQ-CNN q and wrench p. Goal: <= 2 s.
+    runs, 500 steps, 51 evaluations of 100 actions) on one core, in seconds (median over poses of
+    each pose's median), and as a ratio to drawing with plain ``Generator.beta`` every Beta
+    variate that protocol calls for on the five Thompson-sampling policies (``pose_bandit.py``'s
+    baseline, same run). Arm sets are real: test-split poses, antipodal grasps, GQ-CNN q and
+    wrench p. Goal: <= 2 s.
 (b) Throughput of whole poses (render, arm sets, prior, oracle, bandit; no cache) in poses per
     second with 1 and 2 local workers and with Ray on this machine (2 CPUs). Ray's cluster start
     is timed apart (paid once per benchmark); worker start-up is inside every figure. Goal: Ray
@@ -27,15 +28,11 @@ import time
 import numpy as np
 
 from tslp_core import benchmark
-from tslp_core.bandit import EvaluationProtocol, RolloutUnit, run_unit
-from tslp_core.experiment import PAPER_POLICIES
-from tslp_core.posterior import beta_prior
+from tslp_core.bandit import EvaluationProtocol
 from tslp_core.prior_eval import score_pose
 from tslp_core.sweep import pose_tasks
-from bandit_engine import raw_beta_seconds
-
-TS_STRENGTHS = {"ts-uniform": 0, "tslp-5": 5, "tslp-10": 10, "tslp-50": 50, "tslp-100": 100}
-RUNS = 10
+from pose_bandit import raw_beta_seconds, run_pose
+from timing import median_seconds
 
 
 def real_arm_sets(n_poses: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -45,23 +42,6 @@ def real_arm_sets(n_poses: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]
     scored = [score_pose(tasks[i], gripper="yumi", sampler="antipodal", prior="gqcnn", oracle="wrench",
                          n_sets=10, n_arms=100, seed=0) for i in picks]
     return [(s.prior, s.truth) for s in scored if not s.error]
-
-
-def pose_bandit_seconds(q: np.ndarray, p: np.ndarray, protocol: EvaluationProtocol, seed: int) -> float:
-    start = time.perf_counter()
-    for name in PAPER_POLICIES:
-        run_unit(RolloutUnit(name, q, p), RUNS, protocol, seed)
-    return time.perf_counter() - start
-
-
-def raw_pose_seconds(q: np.ndarray, protocol: EvaluationProtocol, rng: np.random.Generator) -> float:
-    """Every Beta draw of the five TS policies on one pose, with plain numpy."""
-    prior = np.repeat(q, RUNS, axis=0)
-    total = 0.0
-    for strength in TS_STRENGTHS.values():
-        alpha, beta = beta_prior(prior, strength)
-        total += raw_beta_seconds(alpha, beta, protocol, 10, rng)
-    return total
 
 
 def throughput(n_poses: int, **options) -> float:
@@ -84,11 +64,13 @@ def main() -> None:
 
     protocol = EvaluationProtocol()
     arm_sets = real_arm_sets(args.bandit_poses, seed=1)
-    bandit = [pose_bandit_seconds(q, p, protocol, r) for r in range(args.repeats) for q, p in arm_sets]
-    raw = raw_pose_seconds(arm_sets[0][0], protocol, np.random.default_rng(0))
+    bandit = [median_seconds(lambda: run_pose(q, p, protocol, 0), args.repeats) for q, p in arm_sets]
+    raw = statistics.median(
+        raw_beta_seconds(q, protocol, 3, args.repeats, np.random.default_rng(0)) for q, _ in arm_sets
+    )
     bandit_s = statistics.median(bandit)
-    print(f"(a) one pose, 7 policies x 10 sets x 10 runs: median {bandit_s:.2f} s over {len(bandit)} "
-          f"(min {min(bandit):.2f}, max {max(bandit):.2f}); raw Beta draws of the same protocol {raw:.2f} s")
+    print(f"(a) one pose, 7 policies x 10 sets x 10 runs: median over {len(bandit)} poses {bandit_s:.2f} s "
+          f"(per pose: {', '.join(f'{b:.2f}' for b in bandit)}); raw Beta draws of the same protocol {raw:.2f} s")
 
     local1 = throughput(args.throughput_poses, workers=1)
     local2 = throughput(args.throughput_poses, workers=2)

@@ -48,6 +48,16 @@ def draw_protocol_betas(q: np.ndarray, protocol: EvaluationProtocol, evals: int,
             rng.beta(alpha[:, None, :], beta[:, None, :], size=(len(alpha), protocol.eval_samples, alpha.shape[1]))
 
 
+def raw_beta_seconds(q: np.ndarray, protocol: EvaluationProtocol, raw_evals: int, repeats: int,
+                     rng: np.random.Generator) -> float:
+    """The baseline: the learning-step draws in full, the evaluation draws timed on ``raw_evals``
+    evaluations and scaled to all of them."""
+    n_evals = len(protocol.eval_steps)
+    steps_s = median_seconds(lambda: draw_protocol_betas(q, protocol, 0, rng), repeats)
+    with_evals_s = median_seconds(lambda: draw_protocol_betas(q, protocol, raw_evals, rng), repeats)
+    return steps_s + (with_evals_s - steps_s) * n_evals / raw_evals
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--arms", type=Path, default=Path(__file__).parent.parent / "examples/arms/demo.npz")
@@ -61,10 +71,7 @@ def main() -> None:
     n_evals = len(protocol.eval_steps)
     seeds = iter(range(10**6))
     pose_s = median_seconds(lambda: run_pose(q, p, protocol, next(seeds)), args.repeats)
-    rng = np.random.default_rng(0)
-    steps_s = median_seconds(lambda: draw_protocol_betas(q, protocol, 0, rng), args.repeats)
-    with_evals_s = median_seconds(lambda: draw_protocol_betas(q, protocol, args.raw_evals, rng), args.repeats)
-    raw_s = steps_s + (with_evals_s - steps_s) * n_evals / args.raw_evals
+    raw_s = raw_beta_seconds(q, protocol, args.raw_evals, args.repeats, np.random.default_rng(0))
     print(
         f"pose_bandit sets={len(q)} K={q.shape[1]} R={len(q) * RUNS} policies={len(PAPER_POLICIES)} "
         f"steps={protocol.steps} evals={n_evals} pose_s={pose_s:.2f} raw_beta_s={raw_s:.2f} "
