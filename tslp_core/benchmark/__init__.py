@@ -188,6 +188,7 @@ def _work_through(outcomes, store: ResultStore, config: BenchmarkConfig, info: E
     """Store each outcome as it arrives, tell the plugins, and keep the progress bar current."""
     counts = {"skipped": 0, "failed": 0}
     with progress_bar(total, "poses", enabled=progress) as bar:
+        bar.set_postfix(counts, refresh=False)  # shown from the start, so a 0 is seen as a 0
         bar.update(done)
         for outcome in outcomes:
             store.write(outcome, config)
