@@ -10,9 +10,10 @@
     second with 1 and 2 local workers and with Ray on this machine (2 CPUs). Ray's cluster start
     is timed apart (paid once per benchmark); worker start-up is inside every figure. Goal: Ray
     within 15 % of local at 2 workers.
-(c) The projected wall time of the paper's 3000 poses on a 32-core Ray cluster: the measured
-    core-seconds per pose (1 worker) x 3000 / 32, divided by Ray's efficiency relative to the
-    local pool at 2 workers (capped at 1). Goal: <= 10 minutes.
+(c) The projected wall time of the paper's 3000 poses on a 32-core Ray cluster: the mean
+    seconds a pose takes inside its worker (1-worker run) x 3000 / 32, divided by Ray's
+    efficiency relative to the local pool at 2 workers (capped at 1). Start-up costs (imports,
+    pose listing, reports: a few seconds per benchmark) are left out. Goal: <= 10 minutes.
 
 Last line: ``benchmark_scaling key=value ...``.
 """
@@ -44,13 +45,15 @@ def real_arm_sets(n_poses: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]
     return [(s.prior, s.truth) for s in scored if not s.error]
 
 
-def throughput(n_poses: int, **options) -> float:
-    """Poses per second of a fresh benchmark of ``n_poses`` test poses."""
+def throughput(n_poses: int, **options) -> tuple[float, float]:
+    """Poses per second of a fresh benchmark of ``n_poses`` test poses, and the mean seconds a
+    pose took inside its worker (the marginal cost of one more pose)."""
     with tempfile.TemporaryDirectory() as folder:
         start = time.perf_counter()
-        benchmark.run("random-urdfs:test", out=os.path.join(folder, "out"), poses=n_poses, use_cache=False,
-                      record=False, **options)
-        return n_poses / (time.perf_counter() - start)
+        results = benchmark.run("random-urdfs:test", out=os.path.join(folder, "out"), poses=n_poses,
+                                use_cache=False, record=False, **options)
+        rate = n_poses / (time.perf_counter() - start)
+        return rate, float(np.mean(results.poses.column("seconds").to_numpy()))
 
 
 def main() -> None:
@@ -72,29 +75,29 @@ def main() -> None:
     print(f"(a) one pose, 7 policies x 10 sets x 10 runs: median over {len(bandit)} poses {bandit_s:.2f} s "
           f"(per pose: {', '.join(f'{b:.2f}' for b in bandit)}); raw Beta draws of the same protocol {raw:.2f} s")
 
-    local1 = throughput(args.throughput_poses, workers=1)
-    local2 = throughput(args.throughput_poses, workers=2)
+    local1, pose_s = throughput(args.throughput_poses, workers=1)
+    local2, _ = throughput(args.throughput_poses, workers=2)
     import ray
 
     start = time.perf_counter()
     ray.init(num_cpus=2, include_dashboard=False, logging_level="WARNING", log_to_driver=False)
     ray_start = time.perf_counter() - start
     try:
-        ray2 = throughput(args.throughput_poses, workers=2, backend="ray")
+        ray2, _ = throughput(args.throughput_poses, workers=2, backend="ray")
     finally:
         ray.shutdown()
     print(f"(b) poses/s: local 1 worker {local1:.3f}, local 2 workers {local2:.3f}, Ray 2 CPUs {ray2:.3f} "
           f"(Ray cluster start {ray_start:.1f} s, not included)")
 
-    core_s = 1.0 / local1
     efficiency = min(1.0, ray2 / local2)
-    projected_min = args.paper_poses * core_s / args.cluster_cores / efficiency / 60
-    print(f"(c) {core_s:.2f} core-s per pose -> {args.paper_poses} poses on {args.cluster_cores} cores at Ray's "
-          f"efficiency {efficiency:.2f}: {projected_min:.1f} min")
+    projected_min = args.paper_poses * pose_s / args.cluster_cores / efficiency / 60
+    print(f"(c) {pose_s:.2f} core-s per pose inside a worker (1/throughput of 1 worker, start-up included: "
+          f"{1 / local1:.2f} s) -> {args.paper_poses} poses on {args.cluster_cores} cores at Ray's efficiency "
+          f"{efficiency:.2f}: {projected_min:.1f} min")
     print(
         f"benchmark_scaling pose_bandit_s={bandit_s:.3f} raw_beta_s={raw:.3f} raw_over_engine={raw / bandit_s:.2f} "
         f"poses_per_s_local1={local1:.3f} poses_per_s_local2={local2:.3f} poses_per_s_ray2={ray2:.3f} "
-        f"ray_over_local2={ray2 / local2:.3f} core_s_per_pose={core_s:.2f} "
+        f"ray_over_local2={ray2 / local2:.3f} core_s_per_pose={pose_s:.2f} "
         f"projected_{args.paper_poses}_poses_{args.cluster_cores}_cores_min={projected_min:.1f}"
     )
 

@@ -61,24 +61,42 @@ class ComponentSpec:
 
     def parameters(self) -> list[str]:
         """Names of the keyword parameters a user may set (``name:key=value``)."""
+        return list(self._defaults())
+
+    def _defaults(self) -> dict[str, Any]:
         signature = inspect.signature(self.resolve_factory())
-        return [
-            p.name
+        return {
+            p.name: p.default
             for p in signature.parameters.values()
             if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD) and p.default is not p.empty
-        ]
+        }
+
+    def _check_types(self, params: dict[str, Any], defaults: dict[str, Any]) -> None:
+        """A parameter whose default is a number (or a flag) must be given as one: ``S=abc`` is a
+        one-line error here rather than a TypeError deep inside the component."""
+        for key, value in params.items():
+            default = defaults[key]
+            if isinstance(default, bool) and not isinstance(value, bool):
+                raise PluginError(f"{self.kind} {self.name!r}: parameter {key} must be true or false, got {value!r}")
+            if isinstance(default, (int, float)) and not isinstance(default, bool) and (
+                isinstance(value, bool) or not isinstance(value, (int, float))
+            ):
+                raise PluginError(
+                    f"{self.kind} {self.name!r}: parameter {key} must be a number (default {default!r}), got {value!r}"
+                )
 
     def build(self, *args: Any, **params: Any) -> Any:
         """Call the factory with the spec's defaults overridden by ``params``."""
         factory = self.resolve_factory()
-        allowed = self.parameters()
-        unknown = sorted(set(params) - set(allowed))
+        defaults = self._defaults()
+        unknown = sorted(set(params) - set(defaults))
         if unknown:
-            choices = ", ".join(allowed) or "none"
+            choices = ", ".join(defaults) or "none"
             raise PluginError(
                 f"{self.kind} {self.name!r} has no parameter {', '.join(map(repr, unknown))}; "
                 f"parameters: {choices}"
             )
+        self._check_types(params, defaults)
         return factory(*args, **{**self.defaults, **params})
 
 
