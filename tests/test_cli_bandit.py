@@ -118,3 +118,9 @@ def test_a_parameter_of_the_wrong_type_is_one_line_not_a_traceback(arms, referen
     result = invoke("bandit", arms(**good_arrays()), "--policies", reference, "--steps", "10")
     assert result.exit_code == 2
     assert result.output.strip().splitlines()[-1] == f"Error: {message}"
+
+
+def test_an_empty_policy_between_commas_is_refused(arms):
+    result = invoke("bandit", arms(**good_arrays()), "--policies", "greedy,,oracle", "--steps", "10")
+    assert result.exit_code == 2
+    assert "'greedy,,oracle' has an empty policy between commas; remove the extra comma" in result.output

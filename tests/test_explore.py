@@ -82,6 +82,10 @@ def test_unwritable_output_folder_fails_before_any_work(tmp_path):
     assert "Traceback" not in result.output
     result = invoke("--out", tmp_path / "run.txt")
     assert result.exit_code == 2 and "ending in .rrd" in result.output
+    # /proc passes the folder checks but takes no new file (issue 13: was a RuntimeError traceback)
+    result = invoke("--out", "/proc/x.rrd")
+    assert result.exit_code == 2
+    assert result.output.splitlines()[-1] == "Error: cannot write /proc/x.rrd: No such file or directory"
 
 
 def test_too_many_arms_suggests_fewer_arms_or_another_pose():

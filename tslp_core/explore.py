@@ -43,6 +43,14 @@ def check_output_path(path: str | os.PathLike[str] | None) -> Path | None:
         raise InputError(f"cannot write {path}: folder {folder} does not exist")
     if not os.access(folder, os.W_OK):
         raise InputError(f"cannot write {path}: folder {folder} is not writable")
+    existed = path.exists()
+    try:  # some folders (/proc, read-only mounts) pass the checks above and refuse files
+        with open(path, "ab"):
+            pass
+    except OSError as exc:
+        raise InputError(f"cannot write {path}: {exc.strerror or exc}") from None
+    if not existed:
+        path.unlink()
     return path
 
 

@@ -43,9 +43,12 @@ class ComponentList(click.ParamType):
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> tuple[str, ...]:
         if isinstance(value, tuple):
             return value
-        references = tuple(part.strip() for part in str(value).split(",") if part.strip())
+        parts = [part.strip() for part in str(value).split(",")]
+        references = tuple(part for part in parts if part)
         if not references:
             self.fail(f"give at least one {self.kind}", param, ctx)
+        if len(references) != len(parts):
+            self.fail(f"{value!r} has an empty {self.kind} between commas; remove the extra comma", param, ctx)
         for reference in references:
             try:
                 registry.get(self.kind, parse_reference(reference)[0])
