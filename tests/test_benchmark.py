@@ -147,8 +147,8 @@ def test_killed_and_resumed_gives_the_uninterrupted_tables(tmp_path):
     killed = tmp_path / "killed"
     command = [sys.executable, "-m", "tslp_core.cli", *args, "--out", str(killed)]
     process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and len(list((killed / "poses").glob("*.parquet"))) < 2:
+    deadline = time.monotonic() + 600  # generous: a loaded machine may take minutes to start
+    while time.monotonic() < deadline and process.poll() is None and len(list((killed / "poses").glob("*.parquet"))) < 2:
         time.sleep(0.01)
     process.send_signal(signal.SIGKILL)
     process.wait()
