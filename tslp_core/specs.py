@@ -78,9 +78,7 @@ class ComponentSpec:
             default = defaults[key]
             if isinstance(default, bool) and not isinstance(value, bool):
                 raise PluginError(f"{self.kind} {self.name!r}: parameter {key} must be true or false, got {value!r}")
-            if isinstance(default, (int, float)) and not isinstance(default, bool) and (
-                isinstance(value, bool) or not isinstance(value, (int, float))
-            ):
+            if isinstance(default, (int, float)) and not isinstance(default, bool) and not _is_number(value):
                 raise PluginError(
                     f"{self.kind} {self.name!r}: parameter {key} must be a number (default {default!r}), got {value!r}"
                 )
@@ -146,6 +144,19 @@ class ObjectSourceSpec(ComponentSpec):
 SPEC_KINDS: dict[str, type[ComponentSpec]] = {
     cls.kind: cls for cls in (PolicySpec, SamplerSpec, PriorSpec, OracleSpec, GripperSpec, ObjectSourceSpec)
 }
+
+
+def _is_number(value: Any) -> bool:
+    """A real number, or a string that reads as one (components convert those themselves)."""
+    if isinstance(value, bool):
+        return False
+    if isinstance(value, (int, float)):
+        return True
+    try:
+        float(value)
+    except (TypeError, ValueError):
+        return False
+    return True
 
 
 def _parse_value(text: str) -> Any:
