@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -53,6 +54,13 @@ def build_world(
         oracle=build("oracle", oracle, hand, registry=registry),
         names={"gripper": gripper, "sampler": sampler, "prior": prior, "oracle": oracle},
     )
+
+
+@lru_cache(maxsize=4)
+def process_world(gripper: str, sampler: str, prior: str, oracle: str) -> World:
+    """:func:`build_world` from the process-wide registry, built once per process: sweeps over
+    many poses (in pool or Ray workers) reuse the loaded network and gripper."""
+    return build_world(gripper=gripper, sampler=sampler, prior=prior, oracle=oracle)
 
 
 def check_probabilities(values: Any, n: int, who: str) -> FloatArray:

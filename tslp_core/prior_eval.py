@@ -9,16 +9,15 @@ the histogram of the paper's Fig. 3a.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache, partial
+from functools import partial
 
 import numpy as np
 
 from tslp_core.errors import InputError
-from tslp_core.arms import World, build_world, sample_arm_sets
+from tslp_core.arms import process_world, sample_arm_sets
 from tslp_core.metrics import prior_mismatch
 from tslp_core.scene import Camera, place_object, render_depth
-from tslp_core.seeding import name_key, seed_sequence
-from tslp_core.sweep import PoseTask, SkippedObject, map_tasks, pose_tasks
+from tslp_core.sweep import PoseTask, SkippedObject, map_tasks, pose_seed, pose_tasks
 from tslp_core.world import load_object
 
 
@@ -38,21 +37,15 @@ class PoseScores:
         return float(np.nanmean(values)) if np.isfinite(values).any() else float("nan")
 
 
-@lru_cache(maxsize=4)
-def _world(gripper: str, sampler: str, prior: str, oracle: str) -> World:  # one per process
-    return build_world(gripper=gripper, sampler=sampler, prior=prior, oracle=oracle)
-
-
 def score_pose(
     task: PoseTask, *, gripper: str, sampler: str, prior: str, oracle: str, n_sets: int, n_arms: int, seed: int
 ) -> PoseScores:
     """Arm sets of one pose with q and p; a pose without enough grasps comes back with its error."""
-    world = _world(gripper, sampler, prior, oracle)
+    world = process_world(gripper, sampler, prior, oracle)
     placed = place_object(load_object(task.object_id), task.pose_index)
     observation = render_depth(placed, Camera())
-    pose_seed = seed_sequence(seed, name_key(task.object_id), task.pose_index)
     try:
-        arm_sets = sample_arm_sets(observation, placed, world, n_sets=n_sets, n_arms=n_arms, seed=pose_seed)
+        arm_sets = sample_arm_sets(observation, placed, world, n_sets=n_sets, n_arms=n_arms, seed=pose_seed(seed, task))
     except InputError as exc:
         return PoseScores(task, error=str(exc))
     return PoseScores(task, np.stack([s.prior for s in arm_sets]), np.stack([s.truth for s in arm_sets]))
@@ -73,7 +66,7 @@ def score_poses(
     progress: bool = True,
 ) -> tuple[list[PoseScores], list[SkippedObject]]:
     """:func:`score_pose` over every stable pose of the ``objects`` selection."""
-    _world(gripper, sampler, prior, oracle)  # bad names fail here, before the pool starts
+    process_world(gripper, sampler, prior, oracle)  # bad names fail here, before the pool starts
     tasks, skipped = pose_tasks(objects, max_poses=max_poses)
     work = partial(score_pose, gripper=gripper, sampler=sampler, prior=prior, oracle=oracle,
                    n_sets=n_sets, n_arms=n_arms, seed=seed)

@@ -12,10 +12,13 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import TypeVar
 
+import numpy as np
+
 from tslp_core.errors import InputError, check_count
 from tslp_core.plugins import Registry
 from tslp_core.progress import progress_bar
 from tslp_core.scene import object_poses
+from tslp_core.seeding import name_key, seed_sequence
 from tslp_core.world import list_objects, load_object
 
 T = TypeVar("T")
@@ -29,6 +32,12 @@ class PoseTask:
     object_id: str
     pose_index: int
     probability: float
+
+
+def pose_seed(seed: int, task: PoseTask) -> np.random.SeedSequence:
+    """Every stream of a pose derives from (seed, object, pose), so a pose's arm sets and numbers
+    do not depend on which other poses a sweep holds (``prior evaluate`` and ``benchmark`` agree)."""
+    return seed_sequence(seed, name_key(task.object_id), task.pose_index)
 
 
 @dataclass(frozen=True)

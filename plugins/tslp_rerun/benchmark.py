@@ -25,17 +25,6 @@ from tslp_rerun import paths
 from tslp_rerun.recorder import APPLICATION_ID, log_curve, send_properties
 
 HISTOGRAM_BIN = 0.025
-MISMATCH_HISTOGRAM = "mismatch/histogram"
-POSE_MISMATCH = "poses/mismatch"
-POSE_TABLE = "poses/table"
-
-
-def pose_score(policy: str) -> str:
-    return f"poses/score/{rr.escape_entity_path_part(policy)}"
-
-
-def bin_score(policy: str) -> str:
-    return f"by_mismatch/{rr.escape_entity_path_part(policy)}"
 
 
 def record_benchmark(experiment: ExperimentInfo, report: BenchmarkReport, path: Path) -> None:
@@ -51,17 +40,17 @@ def record_benchmark(experiment: ExperimentInfo, report: BenchmarkReport, path: 
     m = report.pose_mismatch
     counts, edges = np.histogram(m, bins=np.arange(0.0, 1.0 + HISTOGRAM_BIN, HISTOGRAM_BIN))
     shown = slice(0, int(np.flatnonzero(counts).max()) + 2 if counts.any() else 1)  # up to the last full bin
-    rec.log(MISMATCH_HISTOGRAM, rr.BarChart(
+    rec.log(paths.MISMATCH_HISTOGRAM, rr.BarChart(
         counts[shown].astype(np.int64), abscissa=(edges[:-1] + HISTOGRAM_BIN / 2)[shown],
         widths=np.full(len(counts[shown]), HISTOGRAM_BIN * 0.9), color=(76, 114, 176)), static=True)
-    rec.log(POSE_MISMATCH, rr.BarChart(np.array([p.mismatch for p in poses], np.float32)), static=True)
+    rec.log(paths.POSE_MISMATCH, rr.BarChart(np.array([p.mismatch for p in poses], np.float32)), static=True)
     for policy in report.policies:
-        rec.log(pose_score(policy), rr.BarChart(np.array([p.scores[policy] for p in poses], np.float32)), static=True)
-        rec.log(bin_score(policy), rr.BarChart(
+        rec.log(paths.pose_score(policy), rr.BarChart(np.array([p.scores[policy] for p in poses], np.float32)), static=True)
+        rec.log(paths.bin_score(policy), rr.BarChart(
             np.array([b.means[policy] for b in report.by_mismatch], np.float32),
             abscissa=np.array([(b.low + b.high) / 2 for b in report.by_mismatch]),
             widths=np.array([(b.high - b.low) * 0.9 for b in report.by_mismatch], np.float32)), static=True)
-    rec.log(POSE_TABLE, rr.TextDocument(_pose_table(report, poses), media_type=rr.MediaType.MARKDOWN), static=True)
+    rec.log(paths.POSE_TABLE, rr.TextDocument(_pose_table(report, poses), media_type=rr.MediaType.MARKDOWN), static=True)
     rec.flush()
     rec.disconnect()
 
@@ -91,17 +80,17 @@ def _blueprint(report: BenchmarkReport) -> rrb.Blueprint:
         column_shares=[3, 2], name="overview",
     )
     mismatch = rrb.Horizontal(
-        rrb.BarChartView(origin=MISMATCH_HISTOGRAM, name=f"poses against prior mismatch M, bins of {HISTOGRAM_BIN} (Fig. 3a)"),
-        rrb.Tabs(*(rrb.BarChartView(origin=bin_score(p), name=f"{p}: mean score against M") for p in report.policies),
+        rrb.BarChartView(origin=paths.MISMATCH_HISTOGRAM, name=f"poses against prior mismatch M, bins of {HISTOGRAM_BIN} (Fig. 3a)"),
+        rrb.Tabs(*(rrb.BarChartView(origin=paths.bin_score(p), name=f"{p}: mean score against M") for p in report.policies),
                  name=f"mean score per M bin: {bins}"),
         name="prior mismatch",
     )
     per_pose = rrb.Horizontal(
         rrb.Tabs(
-            rrb.BarChartView(origin=POSE_MISMATCH, name="M per pose (poses ordered by M)"),
-            *(rrb.BarChartView(origin=pose_score(p), name=f"{p}: score per pose (ordered by M)") for p in report.policies),
+            rrb.BarChartView(origin=paths.POSE_MISMATCH, name="M per pose (poses ordered by M)"),
+            *(rrb.BarChartView(origin=paths.pose_score(p), name=f"{p}: score per pose (ordered by M)") for p in report.policies),
         ),
-        rrb.TextDocumentView(origin=POSE_TABLE, name="poses"),
+        rrb.TextDocumentView(origin=paths.POSE_TABLE, name="poses"),
         name="poses",
     )
     return rrb.Blueprint(rrb.Tabs(overview, mismatch, per_pose, name="tslp benchmark"),

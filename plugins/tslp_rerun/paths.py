@@ -85,6 +85,22 @@ def policy_posterior(index: int, name: str) -> str:
     return f"{policy(index, name)}/posterior"
 
 
+# A benchmark's recording (tslp_rerun.benchmark)
+MISMATCH_HISTOGRAM = "mismatch/histogram"
+POSE_MISMATCH = "poses/mismatch"
+POSE_TABLE = "poses/table"
+
+
+def pose_score(policy: str) -> str:
+    """A policy's mean score on every pose of a benchmark, poses ordered by M."""
+    return f"poses/score/{_safe(policy)}"
+
+
+def bin_score(policy: str) -> str:
+    """A policy's mean score per prior-mismatch bin of a benchmark (Fig. 3b)."""
+    return f"by_mismatch/{_safe(policy)}"
+
+
 def _safe(name: str) -> str:
     """A policy reference as one path part, escaped the way rerun stores it (``ts\\:S\\=20``), so
     that the reader finds the entity again from the policy name."""

@@ -14,19 +14,17 @@ import sys
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
-from functools import lru_cache
 
 import numpy as np
 
-from tslp_core.arms import SampledArms, World, build_world, sample_arms, score_prior
+from tslp_core.arms import SampledArms, process_world, sample_arms, score_prior
 from tslp_core.bandit import RolloutUnit, run_unit
 from tslp_core.benchmark.armcache import ArmCache, entry_key
 from tslp_core.benchmark.config import BenchmarkConfig
 from tslp_core.errors import InputError, PluginError
 from tslp_core.metrics import prior_mismatch
 from tslp_core.scene import Camera, place_object, render_depth
-from tslp_core.seeding import name_key, seed_sequence
-from tslp_core.sweep import PoseTask
+from tslp_core.sweep import PoseTask, pose_seed
 from tslp_core.world import load_object
 
 DONE, SKIPPED, FAILED = "done", "skipped", "failed"
@@ -63,17 +61,6 @@ class PoseOutcome:
         return float(finite.mean()) if finite.size else float("nan")
 
 
-def pose_seed(config: BenchmarkConfig, task: PoseTask) -> np.random.SeedSequence:
-    """Every stream of a pose derives from (seed, object, pose), as in ``tslp prior evaluate``,
-    so a pose's numbers do not depend on which other poses the benchmark holds."""
-    return seed_sequence(config.seed, name_key(task.object_id), task.pose_index)
-
-
-@lru_cache(maxsize=4)
-def _world(gripper: str, sampler: str, prior: str, oracle: str) -> World:  # one per process
-    return build_world(gripper=gripper, sampler=sampler, prior=prior, oracle=oracle)
-
-
 @contextlib.contextmanager
 def _one_torch_thread() -> Iterator[None]:
     """A prior on torch runs single-threaded here, so that its q is bit-identical in the main
@@ -93,7 +80,7 @@ def _one_torch_thread() -> Iterator[None]:
 def run_pose(task: PoseTask, config: BenchmarkConfig, cache_dir: str | None) -> PoseOutcome:
     """Run one pose; every error a plugin raises becomes a failed outcome that names it."""
     start = time.perf_counter()
-    world = _world(config.gripper, config.sampler, config.prior, config.oracle)
+    world = process_world(config.gripper, config.sampler, config.prior, config.oracle)
     stage = "scene"
     try:
         placed = place_object(load_object(task.object_id), task.pose_index)
@@ -160,7 +147,7 @@ def _cached_arms(cache, key, observation, placed, world, config, task) -> list[S
     sets = cache.load_arms(key) if cache else None
     if sets is None:
         sets = sample_arms(
-            observation, placed, world, n_sets=config.arm_sets, n_arms=config.arms, seed=pose_seed(config, task)
+            observation, placed, world, n_sets=config.arm_sets, n_arms=config.arms, seed=pose_seed(config.seed, task)
         )
         if cache:
             cache.save_arms(key, sets)
@@ -179,7 +166,7 @@ def _cached_prior(cache, arms_key, observation, sets, world, config) -> list[np.
 
 
 def _policy_runs(name: str, prior: np.ndarray, truth: np.ndarray, config: BenchmarkConfig, task: PoseTask) -> PolicyRuns:
-    result = run_unit(RolloutUnit(name, prior, truth), config.runs, config.protocol, pose_seed(config, task))
+    result = run_unit(RolloutUnit(name, prior, truth), config.runs, config.protocol, pose_seed(config.seed, task))
     rows_truth = np.repeat(truth, config.runs, axis=0)
     settled = rows_truth[np.arange(len(rows_truth)), result.posterior_means.argmax(axis=1)]
     return PolicyRuns(result.scores, result.curves.astype(np.float32), settled)
