@@ -124,3 +124,14 @@ def test_an_empty_policy_between_commas_is_refused(arms):
     result = invoke("bandit", arms(**good_arrays()), "--policies", "greedy,,oracle", "--steps", "10")
     assert result.exit_code == 2
     assert "'greedy,,oracle' has an empty policy between commas; remove the extra comma" in result.output
+
+
+def test_the_mismatch_line_says_how_many_arm_sets_it_covers(arms):
+    arrays = good_arrays()
+    arrays["q"][1] = 0.5  # M is undefined on a set with a constant prior
+    result = invoke("bandit", arms(**arrays), "--steps", "10", "--policies", "greedy")
+    assert result.exit_code == 0
+    assert "prior mismatch M: " in result.output and "(mean over the 1 of 2 arm sets where it is defined)" in result.output
+    arrays["q"][0] = 0.5
+    result = invoke("bandit", arms(**arrays), "--steps", "10", "--policies", "greedy")
+    assert "prior mismatch M: undefined (q or p is constant in every one of the 2 arm sets)" in result.output

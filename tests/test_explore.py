@@ -4,6 +4,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -93,3 +94,22 @@ def test_too_many_arms_suggests_fewer_arms_or_another_pose():
     assert result.exit_code == 2
     message = result.output.splitlines()[-1]
     assert "try fewer --arms or another --pose" in message and "of the 3000 asked for" in message
+
+
+class ConstantPrior:
+    def score(self, observation, grasps):
+        return np.full(len(grasps), 0.5)
+
+
+def test_explore_with_a_constant_prior_says_m_is_undefined(monkeypatch):
+    """M has no value when q is constant; the table is printed all the same (was a TypeError)."""
+    from tslp_core.plugins import get_registry
+    from tslp_core.specs import PriorSpec
+
+    monkeypatch.setitem(get_registry().components["prior"], "constant",
+                        PriorSpec("constant", ConstantPrior, "q = 0.5 everywhere", plugin="tests"))
+    result = invoke("--prior", "constant", "--arms", "20", "--arm-sets", "2", "--runs", "2", "--steps", "20",
+                    "--policies", "greedy,oracle", "--no-record")
+    assert result.exit_code == 0, result.output
+    assert "prior mismatch M = undefined (q or p is constant in every one of the 2 arm sets)" in result.output
+    assert "100 = every evaluation action succeeds with p = 1" in result.output

@@ -44,6 +44,16 @@ class BanditReport:
     def stats(self, policy: str) -> ScoreStats:
         return score_stats(self.scores(policy))
 
+    def mismatch_text(self) -> str:
+        """M as a person reads it: the mean and how many arm sets it covers (M is undefined on a
+        set whose q or p is constant)."""
+        defined = self.mismatch[np.isfinite(self.mismatch)]
+        n = len(self.mismatch)
+        if not len(defined):
+            return f"undefined (q or p is constant in every one of the {n} arm sets)"
+        covers = f"mean over all {n} arm sets" if len(defined) == n else f"mean over the {len(defined)} of {n} arm sets where it is defined"
+        return f"{defined.mean():.3f} ({covers})"
+
     def summary(self) -> dict[str, Any]:
         """JSON-serialisable summary: score statistics per policy and the prior mismatch."""
         mismatch = self.mismatch[np.isfinite(self.mismatch)]

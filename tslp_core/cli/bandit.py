@@ -16,12 +16,10 @@ def format_report(report: BanditReport) -> str:
     """The paper's Table I for one experiment: mean +- std and the 95 % CI per policy, and M."""
     config = report.experiment.config
     n_evals = len(range(0, config["steps"] + 1, config["eval_every"]))
-    mismatch = report.summary()["prior_mismatch"]["mean"]
     lines = [
         f"arm sets: {len(report.arm_sets)} x K={report.arm_sets[0].prior.shape[0]}   runs per set: {config['runs']}   "
         f"steps: {config['steps']} ({n_evals} evaluations x {config['eval_samples']} actions)   seed: {report.experiment.seed}",
-        "prior mismatch M: " + ("undefined (constant q or p)" if mismatch is None else f"{mismatch:.3f}")
-        + f" (mean over {len(report.arm_sets)} arm sets)",
+        f"prior mismatch M: {report.mismatch_text()}",
         "",
     ]
     width = max(len("policy"), *(len(p) for p in report.results))

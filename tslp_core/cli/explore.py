@@ -25,13 +25,11 @@ def format_explore(result: ExploreResult) -> str:
     """Per policy: score (mean +- 95 % CI), the arm it settled on and its true p; then M."""
     report = result.report
     config = report.experiment.config
-    summary = report.summary()
     lines = [
         f"object {result.model.name}, pose {result.placed.pose_index} (probability {result.placed.pose_probability:.3f}); "
         f"{config['arm_sets']} arm sets x {config['arms']} arms, {config['runs']} runs each, {config['steps']} steps",
-        f"prior mismatch M = {summary['prior_mismatch']['mean']:.3f} "
-        f"(Kendall tau-b between prior q and truth p, mean over arm sets; best true p in set 0: "
-        f"{report.arm_sets[0].truth.max():.2f})",
+        f"prior mismatch M = {report.mismatch_text()}, from Kendall tau-b between prior q and truth p; "
+        f"best true p in set 0: {report.arm_sets[0].truth.max():.2f}",
         "",
     ]
     width = max(len("policy"), *(len(p) for p in report.results))
@@ -45,8 +43,8 @@ def format_explore(result: ExploreResult) -> str:
             f"p = {outcome.modal_truth:.2f})"
         )
     lines.append("")
-    lines.append("score: the paper's scaled reward (100 = always the best arm); settled p: mean true p of the arm")
-    lines.append("each run ends up believing best.")
+    lines.append("score: the paper's scaled reward (100 = every evaluation action succeeds with p = 1; the oracle")
+    lines.append("scores 100 x the best arm's p); settled p: mean true p of the arm each run ends up believing best.")
     if result.recording is not None:
         lines.append(f"recording: {result.recording}   open it with: rerun {shlex.quote(str(result.recording))}")
     return "\n".join(lines)
