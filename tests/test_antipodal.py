@@ -197,6 +197,9 @@ def test_bad_parameters_and_inputs_are_refused() -> None:
         AntipodalParams(max_depth_offset=0.001)
     with pytest.raises(InputError, match="min_grasp_dist=-1.0 is negative"):
         AntipodalParams(min_grasp_dist=-1)
+    # a parameter whose default is None gets no "give e.g. friction_coef=None" (issue 13)
+    with pytest.raises(InputError, match=r"friction_coef='abc' is not a valid float: give a number$"):
+        AntipodalParams(friction_coef="abc")
     with pytest.raises(InputError, match="batch_size='many' is not a valid int"):
         AntipodalParams(batch_size="many")
     with pytest.raises(InputError, match="positive integer"):

@@ -135,6 +135,10 @@ def test_mesh_file_in_millimetres_is_refused_then_scaled(tmp_path):
 def test_mesh_file_errors_each_say_what_is_wrong(tmp_path):
     with pytest.raises(InputError, match="does not exist"):
         MeshFiles().load(str(tmp_path / "missing.obj"))
+    folder = tmp_path / "adir.obj"
+    folder.mkdir()
+    with pytest.raises(InputError, match=r"adir\.obj is a folder, not a mesh file; give the path of a \.obj"):
+        MeshFiles().load(str(folder))
     notes = tmp_path / "notes.txt"
     notes.write_text("not a mesh\n")
     with pytest.raises(InputError, match=r"not a mesh file: its extension '\.txt' is not one of \.obj, \.stl, \.ply"):

@@ -142,6 +142,5 @@ def _coerce(name: str, value: Any, default: Any) -> Any:
             raise ValueError
         return number
     except (TypeError, ValueError):
-        raise InputError(
-            f"antipodal parameter {name}={value!r} is not a valid {kind.__name__}: give e.g. {name}={default!r}"
-        ) from None
+        example = f"give e.g. {name}={default!r}" if default is not None else "give a number"
+        raise InputError(f"antipodal parameter {name}={value!r} is not a valid {kind.__name__}: {example}") from None

@@ -41,6 +41,8 @@ class MeshFiles:
         """
         path = os.path.abspath(os.path.expanduser(object_id))
         extension = os.path.splitext(path)[1].lower()
+        if os.path.isdir(path):
+            raise InputError(f"{object_id} is a folder, not a mesh file; give the path of a {', '.join(MESH_EXTENSIONS)} file")
         if not os.path.isfile(path):
             raise InputError(f"mesh file {object_id} does not exist; check the path")
         if extension not in MESH_EXTENSIONS:
