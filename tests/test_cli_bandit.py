@@ -135,3 +135,32 @@ def test_the_mismatch_line_says_how_many_arm_sets_it_covers(arms):
     arrays["q"][0] = 0.5
     result = invoke("bandit", arms(**arrays), "--steps", "10", "--policies", "greedy")
     assert "prior mismatch M: undefined (q or p is constant in every one of the 2 arm sets)" in result.output
+
+
+def test_arm_files_that_are_not_what_they_claim_are_one_line_errors(tmp_path):
+    """Issue 13, item 7: a renamed .npy, a member that is not an array, a header claiming 10^10
+    values (each was a traceback, the last a MemoryError)."""
+    import io
+    import zipfile
+
+    renamed = tmp_path / "renamed.npz"
+    with open(renamed, "wb") as handle:
+        np.save(handle, np.zeros((2, 5)))
+    not_array = tmp_path / "bytes.npz"
+    with zipfile.ZipFile(not_array, "w") as archive:
+        archive.writestr("q.npy", b"hello")
+        archive.writestr("p.npy", b"hello")
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(header, {"descr": "<f8", "fortran_order": False, "shape": (100000, 100000)})
+    huge = tmp_path / "huge.npz"
+    with zipfile.ZipFile(huge, "w") as archive:
+        archive.writestr("q.npy", header.getvalue())
+        archive.writestr("p.npy", header.getvalue())
+    for path, message in [
+        (renamed, "expected an .npz archive with arrays 'q' and 'p', got a single array"),
+        (not_array, "member 'q' is not a numpy array"),
+        (huge, "array 'q' declares shape (100000, 100000), more than 1e+08 values"),
+    ]:
+        result = invoke("bandit", str(path))
+        assert result.exit_code == 2, result.output
+        assert message in result.output.splitlines()[-1]

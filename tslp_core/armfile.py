@@ -15,10 +15,31 @@ from tslp_core.errors import InputError
 from tslp_core.types import ArmSet
 
 
+MAX_VALUES = 10**8
+"""Most values an array of an arm file may declare (800 MB as floats): a larger header is
+refused before anything is read."""
+
+
+def _declared_shape(data: np.lib.npyio.NpzFile, key: str, path: Path) -> tuple[int, ...]:
+    """The shape an array's .npy header declares, read without reading the array."""
+    with data.zip.open(f"{key}.npy") as member:
+        try:
+            version = np.lib.format.read_magic(member)
+            read_header = np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
+            shape, _, _ = read_header(member)
+        except ValueError as exc:
+            raise InputError(f"{path}: member {key!r} is not a numpy array ({exc})") from None
+    return shape
+
+
 def _array(data: np.lib.npyio.NpzFile, key: str, path: Path) -> np.ndarray:
     if key not in data.files:
         found = ", ".join(data.files) or "nothing"
         raise InputError(f"{path}: arm file has no array {key!r} (found {found}); it needs 'q' (prior) and 'p' (truth)")
+    shape = _declared_shape(data, key, path)
+    if int(np.prod(shape, dtype=float)) > MAX_VALUES:
+        raise InputError(f"{path}: array {key!r} declares shape {shape}, more than {MAX_VALUES:.0e} values; "
+                         "an arm file holds (n_sets, K) probabilities")
     try:
         array = data[key]
     except ValueError as exc:  # an object array would need pickle
@@ -44,9 +65,10 @@ def load_arm_file(path: str | Path) -> list[ArmSet]:
     if not path.is_file():
         raise InputError(f"{path}: no such arm file")
     try:
-        with np.load(path, allow_pickle=False) as data:
-            if not isinstance(data, np.lib.npyio.NpzFile):
-                raise InputError(f"{path}: expected an .npz archive with arrays 'q' and 'p', got a single array")
+        data = np.load(path, allow_pickle=False)
+        if not isinstance(data, np.lib.npyio.NpzFile):  # a plain .npy: an array, no context manager
+            raise InputError(f"{path}: expected an .npz archive with arrays 'q' and 'p', got a single array")
+        with data:
             q, p = _array(data, "q", path), _array(data, "p", path)
     except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
         if isinstance(exc, InputError):
