@@ -399,3 +399,13 @@ def test_cli_train_and_evaluate(trained, tmp_path):
     result = runner.invoke(prior_group, ["train", str(empty), "--out", str(tmp_path / "x.pt")])
     assert isinstance(result.exception, InputError)
     assert "tslp prior dataset" in str(result.exception) and "\n" not in str(result.exception)
+
+
+def test_a_weights_file_with_an_absurd_crop_window_is_refused_at_once(tmp_path):
+    """Issue 13, item 2: crop_window = 10**9 smoothed gigabytes for minutes; now a one-line error."""
+    path = save_model(GQCNN(), tmp_path / "m.pt", CropSpec(), {})
+    payload = torch.load(path, weights_only=True)
+    payload["crop_window"] = 10**9
+    torch.save(payload, path)
+    with pytest.raises(InputError, match=r"crop window 1000000000 and size 32 px: at most 1024 px each"):
+        load_model(path)

@@ -33,9 +33,18 @@ class CropSpec:
     window: int = 64
     size: int = 32
 
+    MAX_PIXELS = 1024
+    """Largest window and size accepted: beyond any depth image tslp renders (516 x 386), and a
+    corrupt value (10^9) would otherwise smooth gigabytes for minutes."""
+
     def __post_init__(self) -> None:
         if self.window < 1 or self.size < 1:
             raise InputError(f"crop window and size must be positive pixel counts, got {self.window} and {self.size}")
+        if max(self.window, self.size) > self.MAX_PIXELS:
+            raise InputError(
+                f"crop window {self.window} and size {self.size} px: at most {self.MAX_PIXELS} px each, "
+                "larger than any depth image"
+            )
 
     @property
     def step(self) -> float:
