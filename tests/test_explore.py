@@ -113,3 +113,24 @@ def test_explore_with_a_constant_prior_says_m_is_undefined(monkeypatch):
     assert result.exit_code == 0, result.output
     assert "prior mismatch M = undefined (q or p is constant in every one of the 2 arm sets)" in result.output
     assert "100 = every evaluation action succeeds with p = 1" in result.output
+
+
+def test_sigterm_closes_the_recording_like_ctrl_c(tmp_path):
+    """Issue 13, item 10: SIGTERM (timeout, schedulers) left a file without its footer."""
+    import signal
+    import time
+
+    path = tmp_path / "stopped.rrd"
+    process = subprocess.Popen(
+        [sys.executable, "-m", "tslp_core.cli", "explore", "--out", str(path), "--runs", "100", "--steps", "5000"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and process.poll() is None and (not path.exists() or path.stat().st_size < 10**6):
+        time.sleep(0.1)  # until the arm sets are recorded and the policies run
+    process.send_signal(signal.SIGTERM)
+    assert process.wait(timeout=120) == 128 + signal.SIGTERM
+    rerun = Path(sys.executable).parent / "rerun"
+    verify = subprocess.run([str(rerun), "rrd", "verify", str(path)], capture_output=True, text=True)
+    assert verify.returncode == 0, verify.stdout + verify.stderr
+    assert not read_recording(path).finished

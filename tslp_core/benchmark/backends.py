@@ -36,9 +36,12 @@ def local_outcomes(
     if workers == 1:
         yield from map(work, tasks)
         return
-    with ProcessPoolExecutor(max_workers=workers, initializer=one_thread_each) as pool:
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=one_thread_each)
+    try:
         for future in as_completed([pool.submit(work, task) for task in tasks]):
             yield future.result()
+    finally:  # interrupted (Ctrl-C, SIGTERM): drop the poses not started, not run them all first
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def check_ray_address(address: str) -> None:
