@@ -134,3 +134,19 @@ def test_sigterm_closes_the_recording_like_ctrl_c(tmp_path):
     verify = subprocess.run([str(rerun), "rrd", "verify", str(path)], capture_output=True, text=True)
     assert verify.returncode == 0, verify.stdout + verify.stderr
     assert not read_recording(path).finished
+
+
+def test_no_run_replaces_an_earlier_recording_silently(tmp_path, monkeypatch):
+    """Issue 13, item 11: default names are numbered when taken; an existing --out needs --force."""
+    monkeypatch.chdir(tmp_path)
+    tiny = ("--arms", "20", "--arm-sets", "1", "--runs", "1", "--steps", "10", "--policies", "greedy")
+    first, second = invoke(*tiny), invoke(*tiny)
+    assert first.exit_code == 0 and second.exit_code == 0, first.output + second.output
+    assert "recording: tslp-random-urdfs-990-pose0-seed0.rrd " in first.output
+    assert "recording: tslp-random-urdfs-990-pose0-seed0-2.rrd " in second.output
+    kept = tmp_path / "kept.rrd"
+    kept.write_bytes(b"an earlier result")
+    refused = invoke(*tiny, "--out", kept)
+    assert refused.exit_code == 2 and f"{kept} exists; pass --force to replace it" in refused.output
+    assert kept.read_bytes() == b"an earlier result"
+    assert invoke(*tiny, "--out", kept, "--force").exit_code == 0 and kept.stat().st_size > 1000

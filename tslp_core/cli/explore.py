@@ -12,13 +12,30 @@ import click
 from tslp_core.bandit import EvaluationProtocol
 from tslp_core.cli.base import cli, component_options, protocol_options
 from tslp_core.cli.world import source_params
+from tslp_core.errors import InputError
 from tslp_core.explore import DEFAULT_OBJECT, ExploreResult, explore
 
 
 def default_recording(object_ref: str, pose: int, seed: int) -> Path:
-    """``tslp-<object>-pose<N>-seed<S>.rrd`` in the current folder."""
+    """``tslp-<object>-pose<N>-seed<S>.rrd`` in the current folder, or, when a recording of that
+    name is there already, the first free ``...-seed<S>-2.rrd``, ``-3`` ...: a rerun never
+    replaces an earlier result."""
     stem = re.sub(r"[^A-Za-z0-9_.-]+", "-", Path(object_ref).stem if "/" not in object_ref else object_ref)
-    return Path(f"tslp-{stem.strip('-')}-pose{pose}-seed{seed}.rrd")
+    base = f"tslp-{stem.strip('-')}-pose{pose}-seed{seed}"
+    path, number = Path(f"{base}.rrd"), 1
+    while path.exists():
+        number += 1
+        path = Path(f"{base}-{number}.rrd")
+    return path
+
+
+def recording_path(out: Path | None, force: bool, object_ref: str, pose: int, seed: int) -> Path:
+    """``--out`` as given (an existing file only with ``--force``), else a free default name."""
+    if out is None:
+        return default_recording(object_ref, pose, seed)
+    if out.is_file() and not force:
+        raise InputError(f"{out} exists; pass --force to replace it, or give --out another name")
+    return out
 
 
 def format_explore(result: ExploreResult) -> str:
@@ -58,11 +75,13 @@ def format_explore(result: ExploreResult) -> str:
 @click.option("--scale", type=float, default=None, help="Mesh files: factor from file units to metres.")
 @component_options
 @click.option("--out", type=click.Path(path_type=Path), default=None,
-              help="Recording file (.rrd); default tslp-<object>-pose<N>-seed<S>.rrd here.")
+              help="Recording file (.rrd); default tslp-<object>-pose<N>-seed<S>.rrd here (numbered -2, -3 ... "
+                   "if taken).")
 @click.option("--no-record", is_flag=True, help="Write no recording.")
+@click.option("--force", is_flag=True, help="Replace the --out recording if it exists (refused otherwise).")
 @protocol_options
 def explore_command(object_ref: str, pose: int, scale: float | None, gripper: str, sampler: str, prior: str,
-                    oracle: str, arms: int, arm_sets: int, out: Path | None, no_record: bool,
+                    oracle: str, arms: int, arm_sets: int, out: Path | None, no_record: bool, force: bool,
                     policies: tuple[str, ...], runs: int, steps: int, eval_every: int, eval_samples: int,
                     seed: int, workers: int, as_json: bool) -> None:
     """Explore one object pose: sample grasps on its depth image, score them with the prior
@@ -71,7 +90,7 @@ def explore_command(object_ref: str, pose: int, scale: float | None, gripper: st
     Prints per policy the score (mean +- 95 % CI), the arm it settled on and its true p, and the
     prior mismatch M; writes a rerun recording of the whole experiment.
     """
-    record = None if no_record else (out or default_recording(object_ref, pose, seed))
+    record = None if no_record else recording_path(out, force, object_ref, pose, seed)
     result = explore(
         object_ref, pose=pose, gripper=gripper, sampler=sampler, prior=prior, oracle=oracle, policies=policies,
         n_arms=arms, n_sets=arm_sets, n_runs=runs, seed=seed, record=record, workers=workers,
