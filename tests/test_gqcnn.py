@@ -409,3 +409,20 @@ def test_a_weights_file_with_an_absurd_crop_window_is_refused_at_once(tmp_path):
     torch.save(payload, path)
     with pytest.raises(InputError, match=r"crop window 1000000000 and size 32 px: at most 1024 px each"):
         load_model(path)
+
+
+def test_weights_whose_tensors_changed_after_saving_are_refused(tmp_path):
+    """Issue 13, item 4: bytes flipped inside a layer loaded silently (AUC 0.88 -> 0.27)."""
+    shipped = default_weights_path()
+    load_model(shipped)  # the shipped file carries its checksum and passes
+    payload = torch.load(shipped, weights_only=True)
+    name = max(payload["state_dict"], key=lambda k: payload["state_dict"][k].numel())
+    payload["state_dict"][name].view(-1)[:1000] += 0.5  # 4,000 bytes of one layer, checksum kept
+    corrupt = tmp_path / "corrupt.pt"
+    torch.save(payload, corrupt)
+    with pytest.raises(InputError, match="is corrupt: its tensors do not match the checksum stored with them"):
+        load_model(corrupt)
+    del payload["checksum"]
+    torch.save(payload, corrupt)
+    with pytest.raises(InputError, match="has no checksum of its tensors"):
+        load_model(corrupt)

@@ -2,12 +2,15 @@
 with ``torch.load(weights_only=True)``, so that loading a file can never run pickled code.
 
 Layout: ``{"format": "tslp-gqcnn", "version": 1, "architecture": ARCHITECTURE,
-"crop_window": int, "crop_size": int, "state_dict": {name: tensor}, "metadata": {str: scalar}}``;
-the state dict holds the normalisation statistics as buffers.
+"crop_window": int, "crop_size": int, "state_dict": {name: tensor}, "metadata": {str: scalar},
+"checksum": str}``; the state dict holds the normalisation statistics as buffers. ``checksum`` is
+the SHA-256 of the tensors (names, dtypes, shapes and bytes), checked on load: flipped bytes
+inside a tensor load without complaint otherwise, and give a quietly wrong prior.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 import pickle
 import zipfile
@@ -23,6 +26,16 @@ from tslp_gqcnn.network import ARCHITECTURE, GQCNN
 FORMAT = "tslp-gqcnn"
 VERSION = 1
 TRAIN_HINT = "train one with `tslp prior train DATASET_DIR --out MODEL.pt`"
+
+
+def tensor_checksum(state_dict: dict[str, torch.Tensor]) -> str:
+    """SHA-256 of every tensor's name, dtype, shape and bytes, in name order."""
+    digest = hashlib.sha256()
+    for name in sorted(state_dict):
+        tensor = state_dict[name].detach().cpu().contiguous()
+        digest.update(f"{name}|{tensor.dtype}|{tuple(tensor.shape)}|".encode())
+        digest.update(tensor.numpy().tobytes() if tensor.numel() else b"")
+    return digest.hexdigest()
 
 
 def save_model(model: GQCNN, path: str | os.PathLike[str], crop: CropSpec, metadata: dict[str, Any]) -> Path:
@@ -43,6 +56,7 @@ def save_model(model: GQCNN, path: str | os.PathLike[str], crop: CropSpec, metad
         "state_dict": {k: v.detach().clone() for k, v in model.state_dict().items()},
         "metadata": dict(metadata),
     }
+    payload["checksum"] = tensor_checksum(payload["state_dict"])
     tmp = path.with_name(f".{path.name}.tmp")
     torch.save(payload, tmp)
     os.replace(tmp, path)
@@ -79,6 +93,14 @@ def _build(path: Path, payload: Any) -> tuple[GQCNN, CropSpec, dict[str, Any]]:
             f"{where} has architecture {payload.get('architecture')!r} version {payload.get('version')!r}, "
             f"this tslp reads {ARCHITECTURE!r} version {VERSION}: retrain it with this tslp ({TRAIN_HINT})"
         )
+    state = payload.get("state_dict")
+    if not isinstance(payload.get("checksum"), str):
+        raise InputError(f"{where} has no checksum of its tensors, so corruption cannot be ruled out: {TRAIN_HINT}")
+    if not isinstance(state, dict) or not all(isinstance(v, torch.Tensor) for v in state.values()):
+        raise InputError(f"{where} holds no state dict of tensors: {TRAIN_HINT}")
+    if tensor_checksum(state) != payload["checksum"]:
+        raise InputError(f"{where} is corrupt: its tensors do not match the checksum stored with them; "
+                         f"reinstall tslp for the shipped weights, or {TRAIN_HINT}")
     try:
         crop = CropSpec(window=int(payload["crop_window"]), size=int(payload["crop_size"]))
         model = GQCNN(crop_size=crop.size)
