@@ -9,7 +9,7 @@ import pytest
 import trimesh
 
 import tslp_objects
-from tslp_core.errors import InputError
+from tslp_core.errors import InputError, RepairWarning
 from tslp_core.objects import (
     DEFAULT_MASS,
     ObjectModel,
@@ -18,6 +18,7 @@ from tslp_core.objects import (
     parse_object_id,
     validate_mesh,
 )
+from tslp_core.scene import object_poses
 from tslp_core.specs import ObjectSourceSpec
 from tslp_objects.mesh_file import MeshFiles
 from tslp_objects.random_urdfs import RandomUrdfs, principal_frame
@@ -146,7 +147,8 @@ def test_mesh_file_errors_each_say_what_is_wrong(tmp_path):
     garbage = tmp_path / "garbage.stl"
     garbage.write_bytes(np.random.default_rng(0).bytes(500))
     # trimesh before 5.2 refuses these bytes; 5.2 reads them as triangles of non-finite numbers
-    unreadable = r"(cannot read mesh file .*garbage\.stl: it is not a valid \.stl file|garbage\.stl: the mesh has no usable faces)"
+    unreadable = (r"(cannot read mesh file .*garbage\.stl: it is not a valid \.stl file"
+                  r"|garbage\.stl: the mesh has (no usable faces|vertices that are not finite numbers))")
     with pytest.raises(InputError, match=unreadable):
         MeshFiles().load(str(garbage))
     empty = tmp_path / "empty.obj"
@@ -166,7 +168,8 @@ def test_open_mesh_is_refused_but_small_holes_are_filled(tmp_path):
         MeshFiles().load(str(path))
     box = trimesh.creation.box((0.02, 0.04, 0.08))
     holed = trimesh.Trimesh(box.vertices, box.faces[1:])  # one triangle missing: a hole fill_holes closes
-    repaired = validate_mesh(holed, "holed")
+    with pytest.warns(RepairWarning, match="object holed: repaired the mesh: filled holes along 3 open edges"):
+        repaired = validate_mesh(holed, "holed")
     assert open_edge_count(repaired) == 0 and repaired.volume == pytest.approx(0.02 * 0.04 * 0.08)
 
 
@@ -199,3 +202,52 @@ def test_object_model_refuses_a_bad_mass():
 def test_metadata_names_the_urdf_and_mesh_files(urdfs):
     model = urdfs.load("random-urdfs/500")
     assert os.path.isfile(model.metadata["urdf"]) and os.path.isfile(model.metadata["mesh_file"])
+
+
+CUBE_WITH_SEAMS = """\
+v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+v 0 0 1
+v 1 0 1
+v 1 1 1
+v 0 1 1
+vt 0 0
+vt 1 0
+vt 1 1
+vt 0 1
+f 1/1 4/2 3/3
+f 1/1 3/3 2/4
+f 5/1 6/2 7/3
+f 5/1 7/3 8/4
+f 1/2 2/3 6/4
+f 1/2 6/4 5/1
+f 2/1 3/2 7/3
+f 2/1 7/3 6/4
+f 3/4 4/1 8/2
+f 3/4 8/2 7/3
+f 4/3 1/4 5/1
+f 4/3 5/1 8/2
+"""
+
+
+def test_a_cube_split_along_texture_seams_loads_with_a_warning_and_its_poses(tmp_path):
+    """Issue 13, items 1 and 3: seams made it "not watertight", and filling them hung stable poses."""
+    path = tmp_path / "cube.obj"
+    path.write_text(CUBE_WITH_SEAMS)
+    with pytest.warns(RepairWarning, match=r"cube\.obj: repaired the mesh: merged \d+ vertices split along texture seams"):
+        model = MeshFiles(scale=0.05).load(str(path))
+    assert open_edge_count(model.mesh) == 0 and model.mesh.volume == pytest.approx(0.05**3)
+    assert len(object_poses(model)) == 6
+
+
+def test_a_mesh_with_a_nan_vertex_or_no_volume_is_refused(tmp_path):
+    """Issue 13, item 5: a NaN vertex was dropped unseen, giving another shape."""
+    text = CUBE_WITH_SEAMS.replace("v 1 1 1", "v nan 1 1")
+    (tmp_path / "nan.obj").write_text(text)
+    with pytest.raises(InputError, match=r"nan\.obj: the mesh has vertices that are not finite numbers \(NaN or inf\)"):
+        MeshFiles(scale=0.05).load(str(tmp_path / "nan.obj"))
+    flat = trimesh.Trimesh([[0, 0, 0], [0.05, 0, 0], [0, 0.05, 0]], [[0, 1, 2], [0, 2, 1]], process=False)
+    with pytest.raises(InputError, match="object flat: the mesh encloses no volume"):
+        validate_mesh(flat, "flat")

@@ -17,6 +17,11 @@ class InputError(TslpError, ValueError):
     """A value, file or option given by the user is invalid."""
 
 
+class RepairWarning(UserWarning):
+    """An input was repaired on the way in (a mesh's seams merged, holes filled): it is used,
+    and the user is told what changed. The CLI prints these as one ``tslp: warning:`` line."""
+
+
 class PluginError(TslpError):
     """A plugin could not be loaded, registered or looked up."""
 

@@ -9,13 +9,14 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 import trimesh
 
-from tslp_core.errors import InputError
+from tslp_core.errors import InputError, RepairWarning
 from tslp_core.types import FloatArray
 
 DEFAULT_MASS = 0.1
@@ -124,33 +125,55 @@ def validate_mesh(mesh: trimesh.Trimesh, name: str, *, fix: str | None = None) -
 
 
 def validate_closed(mesh: trimesh.Trimesh, name: str) -> trimesh.Trimesh:
-    """Refuse an empty or open mesh; return it, repaired where that is safe.
+    """Refuse an empty or open mesh; return it, repaired where that is safe, saying what changed.
 
-    Repairs: holes are filled with trimesh's ``fill_holes``, face winding and inside-out meshes
-    are fixed with ``fix_normals``. A mesh still not closed after that is refused, because mass,
-    centre of mass and stable poses need a closed surface.
+    Repairs, each announced with a :class:`~tslp_core.errors.RepairWarning`: vertices split
+    along texture or normal seams (common in OBJ exports) are merged; holes are filled with
+    trimesh's ``fill_holes``; face winding and inside-out meshes are fixed with ``fix_normals``.
+    A mesh still open after that, or one that encloses no volume, is refused, because mass, centre
+    of mass and stable poses need a closed solid (trimesh's stable poses never return on one
+    without volume).
 
-    :raises InputError: the mesh has no faces, non-finite vertices, or stays open.
+    :raises InputError: the mesh has no faces, non-finite vertices, stays open or has no volume.
     """
     if len(mesh.faces) == 0 or not np.isfinite(mesh.vertices).all():
         raise InputError(
             f"object {name}: the mesh has no usable faces (it is empty or its vertices are not finite numbers); "
             "give a mesh of triangles"
         )
+    repairs = []
+    open_edges = open_edge_count(mesh)
+    if open_edges:
+        merged = mesh.copy()
+        merged.merge_vertices(merge_tex=True, merge_norm=True)
+        if open_edge_count(merged) < open_edges:
+            repairs.append(f"merged {len(mesh.vertices) - len(merged.vertices)} vertices split along texture seams")
+            mesh = merged
     if open_edge_count(mesh) or not mesh.is_winding_consistent:
         mesh = mesh.copy()
+        before = open_edge_count(mesh)
         trimesh.repair.fill_holes(mesh)
         trimesh.repair.fix_normals(mesh)
         open_edges = open_edge_count(mesh)
         if open_edges:
             raise InputError(
-                f"object {name}: the mesh is not watertight ({open_edges} open edges remain after filling holes), "
-                "and mass, centre of mass and stable poses need a closed surface; close it (for example in "
-                "MeshLab or Blender) and export it again"
+                f"object {name}: the mesh is not watertight ({open_edges} open edges remain after merging seams "
+                "and filling holes), and mass, centre of mass and stable poses need a closed surface; close it "
+                "(for example in MeshLab or Blender) and export it again"
             )
+        repairs.append(f"filled holes along {before} open edges" if before else "made the face winding consistent")
+    with np.errstate(invalid="ignore", divide="ignore"):  # trimesh divides by a zero volume
+        solid = abs(mesh.volume) > 1e-15 and np.isfinite(mesh.center_mass).all()
+    if not solid:
+        raise InputError(
+            f"object {name}: the mesh encloses no volume (volume {mesh.volume:.3g}), so it has no centre of mass "
+            "or stable pose; give a closed solid"
+        )
     if mesh.volume < 0:
         mesh = mesh.copy()
         mesh.invert()
+    if repairs:
+        warnings.warn(f"object {name}: repaired the mesh: {'; '.join(repairs)}", RepairWarning, stacklevel=2)
     return mesh
 
 

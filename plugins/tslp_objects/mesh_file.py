@@ -6,6 +6,7 @@ import functools
 import math
 import os
 
+import numpy as np
 import trimesh
 
 from tslp_core.errors import InputError
@@ -57,7 +58,7 @@ class MeshFiles:
 def _load(name: str, path: str, mtime_ns: int, scale: float, mass: float) -> ObjectModel:
     """Read and check one file; ``mtime_ns`` only keys the cache, so an edited file is read again."""
     try:
-        mesh = trimesh.load(path, force="mesh", process=True)
+        mesh = trimesh.load(path, force="mesh", process=False)  # processing would drop NaN vertices unseen
     except Exception as exc:  # trimesh raises many kinds on a corrupt file; the user needs one line
         # an ImportError names an optional decoder trimesh tried, which tells the user nothing
         detail = "" if isinstance(exc, ImportError) else f" ({' '.join(str(exc).split()) or type(exc).__name__})"
@@ -65,6 +66,9 @@ def _load(name: str, path: str, mtime_ns: int, scale: float, mass: float) -> Obj
         raise InputError(f"cannot read mesh file {name}: it is not a valid {extension} file{detail}") from exc
     if not isinstance(mesh, trimesh.Trimesh):
         raise InputError(f"mesh file {name} holds no triangle mesh (trimesh read a {type(mesh).__name__})")
+    if not np.isfinite(mesh.vertices).all():
+        raise InputError(f"object {name}: the mesh has vertices that are not finite numbers (NaN or inf); fix them in the file")
+    mesh.process()
     mesh.apply_scale(scale)
     mesh = validate_mesh(mesh, name)
     return ObjectModel(name=name, mesh=mesh, mass=mass, source="mesh", metadata={"path": path, "scale": scale})

@@ -4,10 +4,14 @@ from __future__ import annotations
 
 import signal
 import sys
+import warnings
 from types import FrameType
+
+import click
 
 from tslp_core.cli import bandit, benchmark, explore, plugins, world  # noqa: F401  (each module adds its commands)
 from tslp_core.cli.base import cli, registry
+from tslp_core.errors import RepairWarning
 
 registry.hook.tslp_register_commands(cli=cli)
 
@@ -22,9 +26,21 @@ def _exit_on_sigterm(signum: int, frame: FrameType | None) -> None:
     sys.exit(TERMINATED)
 
 
+def _show_repair(message, category, filename, lineno, file=None, line=None) -> None:  # noqa: ANN001
+    """Repairs of the user's input read as one line; other warnings keep Python's format."""
+    if issubclass(category, RepairWarning):
+        click.echo(f"tslp: warning: {message}", err=True)
+    else:
+        _python_showwarning(message, category, filename, lineno, file, line)
+
+
+_python_showwarning = warnings.showwarning
+
+
 def main() -> None:
     """Console-script entry point."""
     signal.signal(signal.SIGTERM, _exit_on_sigterm)
+    warnings.showwarning = _show_repair
     cli.main(prog_name="tslp")
 
 
