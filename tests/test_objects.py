@@ -129,7 +129,7 @@ def test_mesh_file_in_millimetres_is_refused_then_scaled(tmp_path):
         MeshFiles().load(path)
     model = MeshFiles(scale=0.001).load(path)
     assert model.mesh.extents.max() == pytest.approx(0.08)
-    with pytest.raises(InputError, match=r"smallest extent is 0.02 mm, under 5 mm.*check --scale"):
+    with pytest.raises(InputError, match=r"smallest extent is 0.02 mm, under 5 mm.*pass --scale 0\.001 \(the factor"):
         MeshFiles(scale=1e-6).load(path)
 
 
@@ -251,3 +251,19 @@ def test_a_mesh_with_a_nan_vertex_or_no_volume_is_refused(tmp_path):
     flat = trimesh.Trimesh([[0, 0, 0], [0.05, 0, 0], [0, 0.05, 0]], [[0, 1, 2], [0, 2, 1]], process=False)
     with pytest.raises(InputError, match="object flat: the mesh encloses no volume"):
         validate_mesh(flat, "flat")
+
+
+def test_the_scale_advice_for_a_wrongly_sized_mesh_works_when_followed(tmp_path):
+    """Issue 13: a 100 m object was told --scale 0.001, which then failed on its smallest extent."""
+    import re
+
+    path = tmp_path / "big.stl"
+    trimesh.creation.box((100, 40, 30)).export(str(path))
+    with pytest.raises(InputError) as refused:
+        MeshFiles().load(str(path))
+    factor = float(re.search(r"pass --scale ([0-9.e+-]+)", str(refused.value)).group(1))
+    assert factor == 0.001 and len(object_poses(MeshFiles(scale=factor).load(str(path)))) == 6
+    thin = tmp_path / "thin.stl"
+    trimesh.creation.box((100, 40, 0.926)).export(str(thin))
+    with pytest.raises(InputError, match="no scale fits: it is 108 times longer than thick"):
+        MeshFiles().load(str(thin))

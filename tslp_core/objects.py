@@ -111,7 +111,7 @@ def open_edge_count(mesh: trimesh.Trimesh) -> int:
     return int(np.count_nonzero(balance))
 
 
-def validate_mesh(mesh: trimesh.Trimesh, name: str, *, fix: str | None = None) -> trimesh.Trimesh:
+def validate_mesh(mesh: trimesh.Trimesh, name: str, *, fix: str | None = None, scale: float = 1.0) -> trimesh.Trimesh:
     """Check that ``mesh`` is a usable object in metres; return it, repaired where that is safe.
 
     Runs :func:`validate_closed` then :func:`check_extents`. Fitting the camera depends on the
@@ -120,7 +120,7 @@ def validate_mesh(mesh: trimesh.Trimesh, name: str, *, fix: str | None = None) -
     :raises InputError: empty, not closed, or implausibly sized.
     """
     mesh = validate_closed(mesh, name)
-    check_extents(mesh, name, fix=fix)
+    check_extents(mesh, name, fix=fix, scale=scale)
     return mesh
 
 
@@ -177,22 +177,40 @@ def validate_closed(mesh: trimesh.Trimesh, name: str) -> trimesh.Trimesh:
     return mesh
 
 
-def check_extents(mesh: trimesh.Trimesh, name: str, *, fix: str | None = None) -> None:
+def check_extents(mesh: trimesh.Trimesh, name: str, *, fix: str | None = None, scale: float = 1.0) -> None:
     """Refuse a mesh whose size shows it is not in metres (or is too thin to be an object).
 
     Every extent must lie between :data:`MIN_EXTENT` and :data:`MAX_EXTENT`; ``fix`` replaces
-    the advice given when one does not (by default: a ``--scale`` factor).
+    the advice given when one does not (by default: a ``--scale`` factor that would bring every
+    extent within the limits, counted from the ``scale`` already applied).
 
     :raises InputError: naming the extent, the limit and what to do.
     """
     largest, smallest = float(mesh.extents.max()), float(mesh.extents.min())
+    if MIN_EXTENT <= smallest and largest <= MAX_EXTENT:
+        return
     if largest > MAX_EXTENT:
-        factor, unit = (0.001, "millimetres") if largest > 10 * MAX_EXTENT else (0.01, "centimetres")
-        advice = fix or f"it looks like {unit}: pass --scale {factor:g}"
-        raise InputError(f"object {name}: its largest extent is {largest:.4g} m, over {MAX_EXTENT:g} m; {advice}")
-    if smallest < MIN_EXTENT:
-        advice = fix or "check --scale, the factor from the mesh's units to metres"
-        raise InputError(
-            f"object {name}: its smallest extent is {smallest * 1000:.3g} mm, under {MIN_EXTENT * 1000:g} mm: "
-            f"too thin to rest on the table and be grasped, or not in metres; {advice}"
-        )
+        problem = f"its largest extent is {largest:.4g} m, over {MAX_EXTENT:g} m"
+    else:
+        problem = (f"its smallest extent is {smallest * 1000:.3g} mm, under {MIN_EXTENT * 1000:g} mm: too thin to "
+                   "rest on the table and be grasped, or not in metres")
+    raise InputError(f"object {name}: {problem}; {fix or _scale_advice(largest, smallest, scale)}")
+
+
+ADVICE_LARGEST = 0.5
+"""Largest extent a suggested ``--scale`` aims under: the default camera sees about 0.75 x 0.56 m
+of the table, so a larger object would fail the next check."""
+
+
+def _scale_advice(largest: float, smallest: float, scale: float) -> str:
+    """``pass --scale F`` with F a power of ten (or, failing one, any factor) that brings every
+    extent within the limits and the object into the camera's view, nearest a 10 cm object."""
+    low, high = MIN_EXTENT / smallest, min(MAX_EXTENT, ADVICE_LARGEST) / largest
+    if low > high:
+        return (f"no scale fits: it is {largest / smallest:.0f} times longer than thick, and an object here must "
+                f"be at least {MIN_EXTENT * 1000:g} mm thick and at most {ADVICE_LARGEST:g} m long")
+    powers = [10.0**k for k in range(-9, 10) if low <= 10.0**k <= high]
+    factor = min(powers, key=lambda f: abs(np.log(largest * f / 0.1))) if powers else float(np.sqrt(low * high))
+    unit = {1e-3: "millimetres", 1e-2: "centimetres"}.get(round(scale * factor, 12)) if scale == 1.0 else None
+    advice = f"pass --scale {scale * factor:.3g}"
+    return f"it looks like {unit}: {advice}" if unit else f"{advice} (the factor from the mesh's units to metres)"

@@ -70,7 +70,7 @@ def _load(name: str, path: str, mtime_ns: int, scale: float, mass: float) -> Obj
         raise InputError(f"object {name}: the mesh has vertices that are not finite numbers (NaN or inf); fix them in the file")
     mesh.process()
     mesh.apply_scale(scale)
-    mesh = validate_mesh(mesh, name)
+    mesh = validate_mesh(mesh, name, scale=scale)
     return ObjectModel(name=name, mesh=mesh, mass=mass, source="mesh", metadata={"path": path, "scale": scale})
 
 
