@@ -87,7 +87,10 @@ def test_pickled_objects_are_refused(arms):
 def test_file_that_is_not_npz(tmp_path):
     path = tmp_path / "arms.npz"
     path.write_text("hello")
-    one_line_error(invoke("bandit", str(path)), "not a readable .npz arm file")
+    one_line_error(invoke("bandit", str(path)), "not an .npz arm file (it starts with neither a zip nor a numpy header)")
+    # random bytes were reported as "pickled (object) data" (issue 13)
+    path.write_bytes(b"\x01" + np.random.default_rng(0).bytes(2000))
+    one_line_error(invoke("bandit", str(path)), "not an .npz arm file (it starts with neither a zip nor a numpy header)")
 
 
 def test_missing_file(tmp_path):

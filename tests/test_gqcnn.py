@@ -290,6 +290,9 @@ def test_weights_round_trip_and_errors(tmp_path):
     for name in ("module.pt", "pickled.pt"):
         with pytest.raises(InputError, match="pickled Python objects"):
             load_model(tmp_path / name)
+    (tmp_path / "random.pt").write_bytes(b"\x01" + np.random.default_rng(0).bytes(2000))  # was "pickled" (issue 13)
+    with pytest.raises(InputError, match=r"is not a torch weights file \(neither a zip archive nor a pickle\)"):
+        load_model(tmp_path / "random.pt")
     payload = torch.load(path, weights_only=True)
     torch.save({**payload, "crop_size": 48}, tmp_path / "other.pt")
     with pytest.raises(InputError, match="does not match the GQ-CNN architecture"):

@@ -64,6 +64,11 @@ def load_arm_file(path: str | Path) -> list[ArmSet]:
     path = Path(path)
     if not path.is_file():
         raise InputError(f"{path}: no such arm file")
+    with open(path, "rb") as handle:
+        head = handle.read(6)
+    if not head.startswith((b"PK\x03\x04", b"\x93NUMPY")):
+        raise InputError(f"{path}: not an .npz arm file (it starts with neither a zip nor a numpy header); "
+                         "save one with numpy.savez(path, q=..., p=...)")
     try:
         data = np.load(path, allow_pickle=False)
         if not isinstance(data, np.lib.npyio.NpzFile):  # a plain .npy: an array, no context manager

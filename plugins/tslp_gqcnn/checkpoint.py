@@ -68,6 +68,11 @@ def load_model(path: str | os.PathLike[str]) -> tuple[GQCNN, CropSpec, dict[str,
     path = Path(path)
     if not path.is_file():
         raise InputError(f"GQ-CNN weights file {str(path)!r} does not exist: {TRAIN_HINT}")
+    with open(path, "rb") as handle:
+        head = handle.read(2)
+    if head != b"PK" and not head.startswith(b"\x80"):  # torch's zip format, or a legacy pickle
+        raise InputError(f"GQ-CNN weights file {str(path)!r} is not a torch weights file "
+                         f"(neither a zip archive nor a pickle): {TRAIN_HINT}")
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
     except pickle.UnpicklingError as exc:
