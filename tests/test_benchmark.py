@@ -202,6 +202,7 @@ def test_an_unreachable_ray_address_is_refused_quickly(tmp_path):
     (["--objects", "random-urdfs/010", "--poses", "some"], "'some' is neither a number of poses nor 'all'"),
     (["--objects", "random-urdfs/010", "--policies", "greedy,nosuch"], "nosuch"),
     (["--objects", "random-urdfs/010", "--ray-address", "127.0.0.1:1"], "--ray-address needs --backend ray"),
+    (["--objects", "random-urdfs/010", "--runs", "1000000000"], "TB of memory, more than the"),
 ])
 def test_bad_input_is_one_line_and_exit_2_before_any_work(args, message, tmp_path):
     out = tmp_path / "out"

@@ -167,3 +167,19 @@ def test_arm_files_that_are_not_what_they_claim_are_one_line_errors(tmp_path):
         result = invoke("bandit", str(path))
         assert result.exit_code == 2, result.output
         assert message in result.output.splitlines()[-1]
+
+
+@pytest.mark.parametrize(("option", "value", "arms_per_set"), [
+    ("--runs", "1000000000", 30), ("--steps", "1000000000", 30), ("--eval-samples", "1000000000", 30),
+    ("--runs", "10", 10**6),  # K = 10^6 arms
+])
+def test_a_run_too_large_for_memory_is_refused_before_any_work(tmp_path, monkeypatch, option, value, arms_per_set):
+    """Issue 13, item 9: these grew past 6 GB within seconds, or were killed by the kernel at 24 GB."""
+    monkeypatch.setattr("tslp_core.memory.available_bytes", lambda: 8 * 10**9)  # the same limit on every machine
+    path = tmp_path / "arms.npz"
+    rng = np.random.default_rng(0)
+    np.savez(path, q=rng.random((1, arms_per_set)), p=rng.random((1, arms_per_set)))
+    result = invoke("bandit", str(path), option, value)
+    assert result.exit_code == 2
+    message = result.output.strip().splitlines()[-1]
+    assert "of memory, more than the 6.4 GB this machine can give it now; ask for fewer --arms" in message

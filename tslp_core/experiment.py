@@ -18,6 +18,7 @@ import numpy as np
 from tslp_core.bandit import EvaluationProtocol, RolloutResult, RolloutUnit, run_units
 from tslp_core.components import resolve
 from tslp_core.errors import InputError, check_count
+from tslp_core.memory import check_memory, result_bytes, rollout_bytes
 from tslp_core.metrics import ScoreStats, prior_mismatch, score_stats
 from tslp_core.plugins import Registry, get_registry
 from tslp_core.progress import progress_bar
@@ -90,6 +91,22 @@ def check_policies(policies: Sequence[str], registry: Registry) -> tuple[str, ..
     return tuple(policies)
 
 
+def check_experiment_memory(shape: tuple[int, int], n_runs: int, protocol: EvaluationProtocol, n_policies: int,
+                            *, workers: int, history: bool) -> None:
+    """Refuse before any work an experiment whose arrays would not fit in memory."""
+    n_sets, n_arms = shape
+    rows, evals = n_sets * n_runs, len(protocol.eval_steps)
+    running = min(workers, n_policies) * rollout_bytes(rows, n_arms, protocol.steps, evals, protocol.eval_samples,
+                                                       history=history)
+    kept = n_policies * result_bytes(rows, n_arms, protocol.steps, evals, history=history)
+    check_memory(
+        running + kept,
+        f"{n_policies} policies x {n_sets} arm sets x {n_runs} runs x K={n_arms} arms x {protocol.steps} steps "
+        f"x {protocol.eval_samples} evaluation actions",
+        "ask for fewer --arms, --runs, --steps or --eval-samples, or fewer --workers",
+    )
+
+
 def run_experiment(
     arm_sets: Sequence[ArmSet],
     policies: Sequence[str],
@@ -135,6 +152,7 @@ def run_experiment(
 
     prior = np.stack([s.prior for s in arm_sets])
     truth = np.stack([s.truth for s in arm_sets])
+    check_experiment_memory(prior.shape, n_runs, protocol, len(policies), workers=workers, history=keep_history)
     indices = tuple(s.index for s in arm_sets)
     units = [RolloutUnit(name, prior, truth, indices) for name in policies]
     with progress_bar(len(units), "policies", enabled=progress) as bar:

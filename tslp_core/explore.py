@@ -18,7 +18,7 @@ import numpy as np
 from tslp_core.arms import build_world, sample_arm_sets
 from tslp_core.bandit import EvaluationProtocol
 from tslp_core.errors import InputError, check_count
-from tslp_core.experiment import PAPER_POLICIES, BanditReport, check_policies, run_experiment
+from tslp_core.experiment import PAPER_POLICIES, BanditReport, check_experiment_memory, check_policies, run_experiment
 from tslp_core.objects import ObjectModel
 from tslp_core.plugins import Registry, get_registry
 from tslp_core.scene import Camera, check_fits, place_object, render_depth
@@ -135,6 +135,7 @@ def explore(
     n_runs = check_count("runs", n_runs)
     if n_arms < 2:
         raise InputError(f"arms must be at least 2 for a bandit, got {n_arms}")
+    check_experiment_memory((n_sets, n_arms), n_runs, protocol, len(policies), workers=workers, history=True)
     recording = check_output_path(record)
     world = build_world(gripper=gripper, sampler=sampler, prior=prior, oracle=oracle, registry=registry)
     check_policies(policies, registry)

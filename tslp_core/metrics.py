@@ -11,6 +11,10 @@ from tslp_core.errors import InputError
 from tslp_core.types import FloatArray
 
 
+PAIRWISE_MAX_ARMS = 1000
+"""Up to this K, tau-b is computed over all pairs at once (fast for the paper's K = 100)."""
+
+
 def kendall_tau_b(x: FloatArray, y: FloatArray) -> FloatArray:
     """Kendall's tie-corrected tau-b between rows of ``x`` and ``y``, both (n_sets, K) or (K,).
 
@@ -20,6 +24,8 @@ def kendall_tau_b(x: FloatArray, y: FloatArray) -> FloatArray:
     x, y = np.atleast_2d(np.asarray(x, dtype=float)), np.atleast_2d(np.asarray(y, dtype=float))
     if x.shape != y.shape:
         raise InputError(f"kendall_tau_b needs arrays of one shape, got {x.shape} and {y.shape}")
+    if x.shape[1] > PAIRWISE_MAX_ARMS:  # the pairwise arrays grow as K^2: scipy's O(K log K) instead
+        return np.array([stats.kendalltau(a, b, variant="b").statistic for a, b in zip(x, y)])
     upper = np.triu_indices(x.shape[1], k=1)
     sx = np.sign(x[:, :, None] - x[:, None, :])[:, upper[0], upper[1]]
     sy = np.sign(y[:, :, None] - y[:, None, :])[:, upper[0], upper[1]]

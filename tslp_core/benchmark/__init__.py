@@ -39,7 +39,7 @@ from tslp_core.benchmark.report import BenchmarkReport, build_report
 from tslp_core.benchmark.store import ResultStore, part_name
 from tslp_core.components import resolve
 from tslp_core.errors import InputError, check_count
-from tslp_core.experiment import PAPER_POLICIES, check_policies
+from tslp_core.experiment import PAPER_POLICIES, check_experiment_memory, check_policies
 from tslp_core.plugins import Registry, get_registry
 from tslp_core.progress import progress_bar
 from tslp_core.seeding import Stream, generator
@@ -123,6 +123,7 @@ def run(
         policies=tuple(policies), arms=arms, arm_sets=arm_sets, runs=runs, steps=steps, eval_every=eval_every,
         eval_samples=eval_samples, seed=seed, versions=component_versions(references, policies, registry),
     )
+    check_experiment_memory((arm_sets, arms), runs, config.protocol, len(policies), workers=workers, history=False)
     tasks, skipped_objects = select_poses(config, registry)
     store = ResultStore.open(out, config, resume=resume, n_poses=len(tasks))
     complete = store.completed()
