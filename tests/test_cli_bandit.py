@@ -1,6 +1,7 @@
 """``tslp bandit``: the paper's table from arm files, and one-line errors for bad input."""
 
 import json
+import re
 import pickle
 
 import numpy as np
@@ -183,3 +184,14 @@ def test_a_run_too_large_for_memory_is_refused_before_any_work(tmp_path, monkeyp
     assert result.exit_code == 2
     message = result.output.strip().splitlines()[-1]
     assert "of memory, more than the 6.4 GB this machine can give it now; ask for fewer --arms" in message
+
+
+def test_one_rollout_has_no_interval_and_says_so(arms):
+    """Issue 13: with one rollout the CI printed as +- 0.00; it is undefined (null in JSON)."""
+    arrays = {k: v[:1] for k, v in good_arrays().items()}
+    path = arms(**arrays)
+    table = invoke("bandit", path, "--runs", "1", "--steps", "10", "--policies", "greedy")
+    assert table.exit_code == 0
+    assert re.search(r"^greedy\s+\d+\.\d\d\s+undefined\s+undefined\s+1$", table.output, re.MULTILINE), table.output
+    summary = json.loads(invoke("bandit", path, "--runs", "1", "--steps", "10", "--policies", "greedy", "--json").output)
+    assert summary["policies"]["greedy"]["std"] is None and summary["policies"]["greedy"]["ci_low"] is None

@@ -41,7 +41,11 @@ def prior_mismatch(prior: FloatArray, truth: FloatArray) -> FloatArray:
 
 @dataclass(frozen=True)
 class ScoreStats:
-    """Mean, sample standard deviation and 95 % Student-t confidence interval of the mean."""
+    """Mean, sample standard deviation and 95 % Student-t confidence interval of the mean.
+
+    With one score the standard deviation and the interval are undefined: NaN here, None in
+    :meth:`as_dict` (JSON has no NaN), "undefined" wherever they are printed.
+    """
 
     n: int
     mean: float
@@ -49,8 +53,20 @@ class ScoreStats:
     ci_low: float
     ci_high: float
 
-    def as_dict(self) -> dict[str, float]:
-        return asdict(self)
+    def as_dict(self) -> dict[str, float | None]:
+        return {k: (None if isinstance(v, float) and not np.isfinite(v) else v) for k, v in asdict(self).items()}
+
+
+def number_text(value: float | None, spec: str = ".2f") -> str:
+    """A statistic as printed: ``undefined`` where it has no value (one rollout, say)."""
+    return "undefined" if value is None or not np.isfinite(value) else format(value, spec)
+
+
+def interval_text(low: float | None, high: float | None, spec: str = ".2f") -> str:
+    """``[low, high]``, or ``undefined`` where the interval has no value."""
+    if low is None or high is None or not (np.isfinite(low) and np.isfinite(high)):
+        return "undefined"
+    return f"[{format(low, spec)}, {format(high, spec)}]"
 
 
 def score_stats(scores: FloatArray, confidence: float = 0.95) -> ScoreStats:
@@ -61,7 +77,7 @@ def score_stats(scores: FloatArray, confidence: float = 0.95) -> ScoreStats:
         raise InputError("no scores to summarise")
     mean = float(scores.mean())
     if n == 1:
-        return ScoreStats(1, mean, 0.0, mean, mean)
+        return ScoreStats(1, mean, float("nan"), float("nan"), float("nan"))
     std = float(scores.std(ddof=1))
     half = float(stats.t.ppf(0.5 + confidence / 2, n - 1) * std / np.sqrt(n))
     return ScoreStats(n, mean, std, mean - half, mean + half)

@@ -9,6 +9,8 @@ from typing import TYPE_CHECKING
 
 import click
 
+from tslp_core.metrics import interval_text, number_text
+
 
 if TYPE_CHECKING:
     from tslp_rerun.reader import ArmSetInfo, RecordingSummary
@@ -56,16 +58,16 @@ def format_summary(summary: RecordingSummary) -> str:
                      + f" (mean over {len(sets)} arm sets)")
     lines.append("")
     width = max([len("policy"), *(len(p) for p in summary.policies)])
-    lines.append(f"{'policy':<{width}}  {'score':>7}  {'std':>6}  {'95% CI':>17}  {'n':>5}  curve")
+    lines.append(f"{'policy':<{width}}  {'score':>7}  {'std':>9}  {'95% CI':>17}  {'n':>5}  curve")
     for name in summary.policies:
         curve = summary.curves.get(name)
         points = f"{len(curve.steps)} evaluations" if curve is not None else "-"
         s = summary.scores.get(name)
         if s is None:
-            lines.append(f"{name:<{width}}  {'-':>7}  {'-':>6}  {'-':>17}  {'-':>5}  {points}")
+            lines.append(f"{name:<{width}}  {'-':>7}  {'-':>9}  {'-':>17}  {'-':>5}  {points}")
         else:
-            lines.append(f"{name:<{width}}  {s['mean']:7.2f}  {s['std']:6.2f}  [{s['ci_low']:6.2f}, {s['ci_high']:6.2f}]  "
-                         f"{s['n']:5d}  {points}")
+            lines.append(f"{name:<{width}}  {s['mean']:7.2f}  {number_text(s['std'], '6.2f'):>9}  "
+                         f"{interval_text(s['ci_low'], s['ci_high'], '6.2f'):>17}  {s['n']:5d}  {points}")
     lines.append("")
     lines.extend(_entities(summary.entities))
     return "\n".join(lines)

@@ -20,7 +20,7 @@ import rerun as rr
 import tslp_core
 from tslp_core.bandit import RolloutResult
 from tslp_core.errors import InputError
-from tslp_core.metrics import prior_mismatch, score_stats
+from tslp_core.metrics import interval_text, number_text, prior_mismatch, score_stats
 from tslp_core.types import ArmSet, ExperimentInfo, Observation, PlacedObject
 from tslp_rerun import blueprint, paths, whiskers
 from tslp_rerun.colors import quality_colors, series_color
@@ -249,7 +249,7 @@ def summary_markdown(summary: dict[str, Any]) -> str:
         "|---|---:|---:|---|---:|",
     ]
     for name, s in summary.get("policies", {}).items():
-        lines.append(f"| {name} | {s['mean']:.2f} | {s['std']:.2f} | [{s['ci_low']:.2f}, {s['ci_high']:.2f}] | {s['n']} |")
+        lines.append(f"| {name} | {s['mean']:.2f} | {number_text(s['std'])} | {interval_text(s['ci_low'], s['ci_high'])} | {s['n']} |")
     return "\n".join(lines)
 
 

@@ -18,7 +18,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 
 from tslp_core.benchmark.config import BenchmarkConfig
-from tslp_core.metrics import score_stats
+from tslp_core.metrics import interval_text, number_text, score_stats
 
 MISMATCH_BIN_WIDTH = 0.05
 """Width of the prior-mismatch bins of Fig. 3b and of the per-bin table."""
@@ -95,7 +95,7 @@ class BenchmarkReport:
         ]
         for r in self.table_one:
             lines.append(
-                f"| {r.policy} | {r.mean:.2f} | {r.std:.2f} | [{r.ci_low:.2f}, {r.ci_high:.2f}] | "
+                f"| {r.policy} | {r.mean:.2f} | {number_text(r.std)} | {interval_text(r.ci_low, r.ci_high)} | "
                 f"{_pct(r.over_greedy_pct)} | {_pct(r.gap_to_oracle_pct)} | {r.poses} | {r.runs} |"
             )
         return "\n".join(lines)

@@ -10,6 +10,7 @@ from tslp_core.armfile import load_arm_file
 from tslp_core.bandit import EvaluationProtocol
 from tslp_core.cli.base import cli, protocol_options
 from tslp_core.experiment import BanditReport, run_experiment
+from tslp_core.metrics import interval_text, number_text
 
 
 def format_report(report: BanditReport) -> str:
@@ -23,11 +24,11 @@ def format_report(report: BanditReport) -> str:
         "",
     ]
     width = max(len("policy"), *(len(p) for p in report.results))
-    lines.append(f"{'policy':<{width}}  {'score':>7}  {'std':>6}  {'95% CI':>17}  {'n':>5}")
+    lines.append(f"{'policy':<{width}}  {'score':>7}  {'std':>9}  {'95% CI':>17}  {'n':>5}")
     for name in report.results:
         s = report.stats(name)
         lines.append(
-            f"{name:<{width}}  {s.mean:7.2f}  {s.std:6.2f}  [{s.ci_low:6.2f}, {s.ci_high:6.2f}]  {s.n:5d}"
+            f"{name:<{width}}  {s.mean:7.2f}  {number_text(s.std, '6.2f'):>9}  {interval_text(s.ci_low, s.ci_high, '6.2f'):>17}  {s.n:5d}"
         )
     return "\n".join(lines)
 

@@ -14,6 +14,7 @@ from tslp_core.cli.base import cli, component_options, protocol_options
 from tslp_core.cli.world import source_params
 from tslp_core.errors import InputError
 from tslp_core.explore import DEFAULT_OBJECT, ExploreResult, explore
+from tslp_core.metrics import number_text
 
 
 def default_recording(object_ref: str, pose: int, seed: int) -> Path:
@@ -55,7 +56,7 @@ def format_explore(result: ExploreResult) -> str:
         stats = report.stats(name)
         outcome = result.outcome(name)
         lines.append(
-            f"{name:<{width}}  {stats.mean:6.2f}  +-{(stats.ci_high - stats.ci_low) / 2:6.2f}  "
+            f"{name:<{width}}  {stats.mean:6.2f}  {_plus_minus((stats.ci_high - stats.ci_low) / 2)}  "
             f"{outcome.settled_truth.mean():9.2f}  arm {outcome.modal_arm:3d} ({outcome.modal_share:4.0%}, "
             f"p = {outcome.modal_truth:.2f})"
         )
@@ -65,6 +66,12 @@ def format_explore(result: ExploreResult) -> str:
     if result.recording is not None:
         lines.append(f"recording: {result.recording}   open it with: rerun {shlex.quote(str(result.recording))}")
     return "\n".join(lines)
+
+
+def _plus_minus(half: float) -> str:
+    """``+-  1.58`` for the CI's half-width, or ``undefined`` (one rollout), in one column width."""
+    text = number_text(half, "6.2f")
+    return f"{'+-' + text if text != 'undefined' else text:>8}"
 
 
 @cli.command(name="explore")
