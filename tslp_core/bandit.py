@@ -55,9 +55,14 @@ class EvaluationProtocol:
         return np.arange(0, self.steps + 1, self.eval_every)
 
     @property
+    def n_evals(self) -> int:
+        """How many evaluations: counted, not listed, so that a huge --steps is checked cheaply."""
+        return self.steps // self.eval_every + 1
+
+    @property
     def scale(self) -> float:
         """Factor that turns the sum of evaluation scores into a score out of 100."""
-        return 100.0 / len(self.eval_steps)
+        return 100.0 / self.n_evals
 
 
 @dataclass(frozen=True)

@@ -95,7 +95,7 @@ def check_experiment_memory(shape: tuple[int, int], n_runs: int, protocol: Evalu
                             *, workers: int, history: bool) -> None:
     """Refuse before any work an experiment whose arrays would not fit in memory."""
     n_sets, n_arms = shape
-    rows, evals = n_sets * n_runs, len(protocol.eval_steps)
+    rows, evals = n_sets * n_runs, protocol.n_evals
     running = min(workers, n_policies) * rollout_bytes(rows, n_arms, protocol.steps, evals, protocol.eval_samples,
                                                        history=history)
     kept = n_policies * result_bytes(rows, n_arms, protocol.steps, evals, history=history)
