@@ -83,6 +83,8 @@ def test_unwritable_output_folder_fails_before_any_work(tmp_path):
     assert "Traceback" not in result.output
     result = invoke("--out", tmp_path / "run.txt")
     assert result.exit_code == 2 and "ending in .rrd" in result.output
+    result = invoke("--out", tmp_path)  # a folder was told it "needs a file name ending in .rrd" (issue 13)
+    assert result.exit_code == 2 and f"cannot write {tmp_path}: it is a folder; give a file in it, such as" in result.output
     # /proc passes the folder checks but takes no new file (issue 13: was a RuntimeError traceback)
     result = invoke("--out", "/proc/x.rrd")
     assert result.exit_code == 2

@@ -37,7 +37,9 @@ def check_output_path(path: str | os.PathLike[str] | None) -> Path | None:
         return None
     path = Path(path)
     folder = path.parent.resolve()
-    if path.is_dir() or path.suffix != ".rrd":
+    if path.is_dir():
+        raise InputError(f"cannot write {path}: it is a folder; give a file in it, such as {path / 'run.rrd'}")
+    if path.suffix != ".rrd":
         raise InputError(f"cannot write {path}: a recording needs a file name ending in .rrd")
     if not folder.is_dir():
         raise InputError(f"cannot write {path}: folder {folder} does not exist")
