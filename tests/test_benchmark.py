@@ -1,14 +1,11 @@
 """tslp benchmark: resumable after a kill, identical on every backend, honest about bad poses."""
 
-import os
-import shutil
 import signal
 import socket
 import subprocess
 import sys
 import time
 import zlib
-from pathlib import Path
 
 import numpy as np
 import pyarrow.compute as pc
@@ -190,7 +187,7 @@ def test_an_unreachable_ray_address_is_refused_quickly(tmp_path):
                                       f"127.0.0.1:{free_port()}"])
     assert time.monotonic() - start < 30
     assert result.exit_code == 2
-    assert f"cannot reach a Ray cluster at 127.0.0.1:" in result.output and "Traceback" not in result.output
+    assert "cannot reach a Ray cluster at 127.0.0.1:" in result.output and "Traceback" not in result.output
 
 
 @pytest.mark.parametrize(("args", "message"), [

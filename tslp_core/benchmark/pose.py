@@ -167,6 +167,6 @@ def _cached_prior(cache, arms_key, observation, sets, world, config) -> list[np.
 
 def _policy_runs(name: str, prior: np.ndarray, truth: np.ndarray, config: BenchmarkConfig, task: PoseTask) -> PolicyRuns:
     result = run_unit(RolloutUnit(name, prior, truth), config.runs, config.protocol, pose_seed(config.seed, task))
-    rows_truth = np.repeat(truth, config.runs, axis=0)
-    settled = rows_truth[np.arange(len(rows_truth)), result.posterior_means.argmax(axis=1)]
+    rows = np.arange(len(result.scores))
+    settled = truth[rows // config.runs, result.posterior_means.argmax(axis=1)]  # rows are set-major
     return PolicyRuns(result.scores, result.curves.astype(np.float32), settled)
