@@ -5,7 +5,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.tslp-installed
 
-.PHONY: explore test test-all bench clean
+.PHONY: explore test test-all duplicates bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -22,6 +22,9 @@ test: $(STAMP)
 
 test-all: $(STAMP)
 	$(BIN)/python -m pytest -q -m ''
+
+duplicates: $(STAMP)  # repeated blocks of code (pylint's similarity checker, set up in pyproject.toml)
+	$(BIN)/python -m pylint tslp_core plugins examples
 
 bench: $(STAMP)
 	for script in benchmarks/*.py; do $(BIN)/python $$script || exit 1; done

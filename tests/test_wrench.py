@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
@@ -209,3 +213,50 @@ def test_bad_inputs_raise_input_errors():
         o.quality(box(mass=0.0), grasps([0.0, 0.0, 0.025], X), seed=0)
     with pytest.raises(InputError, match="parallel-jaw"):
         o.quality(box(), SuctionGrasps(np.zeros((1, 3)), np.tile(DOWN, (1, 1))), seed=0)
+
+
+HAND_GEOMETRY = ("max_opening", "min_opening", "force_limit", "finger_radius", "finger_depth", "friction", "soft_finger_radius")
+
+
+class ThirdPartyHand:
+    """A parallel-jaw hand written outside tslp: it satisfies the core protocol by delegation,
+    without importing or subclassing tslp_grippers' class."""
+
+    def __init__(self, inner):
+        self._inner = inner
+        self.name, self.kind = "third-party-hand", "parallel-jaw"
+        for attribute in HAND_GEOMETRY:
+            setattr(self, attribute, getattr(inner, attribute))
+
+    def grasp_arrays(self, grasps):
+        return self._inner.grasp_arrays(grasps)
+
+    def contacts(self, placed, grasps):
+        return self._inner.contacts(placed, grasps)
+
+    def collides(self, placed, grasps):
+        return self._inner.collides(placed, grasps)
+
+    def torsion_coefficient(self, friction):
+        return self._inner.torsion_coefficient(friction)
+
+
+def test_a_third_party_parallel_jaw_hand_gets_the_same_truth_as_the_built_in_one():
+    batch = grasps([[0.0, 0.0, 0.025], [0.0, 0.03, 0.025], [0.01, 0.0, 0.04]], [X, X, [1.0, 1.0, 0.0]])
+    built_in = RobustWrenchOracle(yumi(), n_trials=50).quality(box(), batch, seed=3)
+    theirs = RobustWrenchOracle(ThirdPartyHand(yumi()), n_trials=50).quality(box(), batch, seed=3)
+    np.testing.assert_array_equal(theirs, built_in)
+
+
+def test_a_hand_without_the_contact_model_is_told_which_members_it_lacks():
+    inner = yumi()
+    geometry = {a: getattr(inner, a) for a in HAND_GEOMETRY}
+    hand = SimpleNamespace(name="third-party-hand", kind="parallel-jaw", grasp_arrays=inner.grasp_arrays,
+                           contacts=inner.contacts, **geometry)
+    with pytest.raises(InputError, match=r"'third-party-hand' is not one: it lacks collides, torsion_coefficient"):
+        RobustWrenchOracle(hand)
+
+
+def test_the_oracle_depends_on_the_core_protocol_and_not_on_the_gripper_plugin():
+    code = "import sys, tslp_wrench.oracle; print('tslp_grippers' in sys.modules)"
+    assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip() == "False"

@@ -6,7 +6,7 @@ from typing import Any
 
 from tslp_core.errors import PluginError
 from tslp_core.plugins import Registry, get_registry
-from tslp_core.protocols import Policy
+from tslp_core.protocols import Policy, missing_members
 from tslp_core.specs import ComponentSpec, PolicySpec, parse_reference
 
 
@@ -23,10 +23,6 @@ def build(kind: str, reference: str, *args: Any, registry: Registry | None = Non
     return spec.build(*args, **params)
 
 
-POLICY_METHODS = ("reset", "select", "update", "sample_actions", "posterior_mean")
-"""What :class:`tslp_core.protocols.Policy` asks of a policy, checked when one is built."""
-
-
 def build_policy(reference: str, registry: Registry | None = None) -> tuple[Policy, PolicySpec]:
     """A fresh policy for a reference, with its spec (which says whether it may see the truth).
 
@@ -35,10 +31,10 @@ def build_policy(reference: str, registry: Registry | None = None) -> tuple[Poli
     """
     spec, params = resolve("policy", reference, registry)
     policy = spec.build(**params)
-    missing = [m for m in POLICY_METHODS if not callable(getattr(policy, m, None))]
+    missing = missing_members(policy, Policy)
     if missing:
         raise PluginError(
             f"policy {reference!r} of plugin {spec.plugin!r} has no {', '.join(missing)}: a policy needs "
-            f"{', '.join(POLICY_METHODS)} (see tslp_core.protocols.Policy)"
+            f"{', '.join(missing_members(object(), Policy))} (see tslp_core.protocols.Policy)"
         )
     return policy, spec  # type: ignore[return-value]  # kind "policy" holds PolicySpecs

@@ -127,6 +127,27 @@ class ParallelJawGrasps:
 
 
 @dataclass(frozen=True)
+class Contacts:
+    """Where the two jaws of N parallel-jaw grasps touch the object.
+
+    ``points`` (N, 2, 3) are the contact points in the world frame and ``normals`` (N, 2, 3) the
+    *outward* unit surface normals there (as the mesh stores them; the force a jaw can push with
+    points along ``-normals``). Index 0 is the jaw that starts at ``center - axis * opening / 2``
+    and closes along ``+axis``; index 1 starts at ``center + axis * opening / 2`` and closes along
+    ``-axis``. ``valid`` (N,) is True when both jaws touch the object before meeting, neither
+    starts inside it, and the contacts end up at least the gripper's minimum opening apart.
+    Points and normals of invalid grasps are NaN.
+    """
+
+    points: FloatArray
+    normals: FloatArray
+    valid: FloatArray
+
+    def __len__(self) -> int:
+        return len(self.valid)
+
+
+@dataclass(frozen=True)
 class SuctionGrasps:
     """A batch of N suction grasps: contact ``point`` (N, 3) and unit ``approach`` (N, 3)."""
 

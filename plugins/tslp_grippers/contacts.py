@@ -3,40 +3,17 @@
 Each jaw starts at its open position, ``center -/+ axis * opening / 2``, and slides along the grasp
 axis towards the other jaw; its contact is the first surface point it meets (one ray per jaw, on
 the grasp's centre line). The jaws are modelled as point contacts for the wrench model; their
-size only matters for collisions (:mod:`tslp_grippers.collision`).
+size only matters for collisions (:mod:`tslp_grippers.collision`). The result is a
+:class:`tslp_core.types.Contacts`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import trimesh
 
-from tslp_core.types import FloatArray
+from tslp_core.types import Contacts, FloatArray
 from tslp_grippers.raycast import first_hits
-
-
-@dataclass(frozen=True)
-class Contacts:
-    """The two jaw contacts of N grasps.
-
-    ``points`` (N, 2, 3) are the contact points and ``normals`` (N, 2, 3) the *outward* unit
-    surface normals there (as the mesh stores them; the force a jaw can push with points along
-    ``-normals``). Index 0 is the jaw that starts at ``center - axis * opening / 2`` and closes
-    along ``+axis``; index 1 starts at ``center + axis * opening / 2`` and closes along ``-axis``.
-    ``valid`` (N,) is True when both jaws touch the object before meeting: both rays hit, neither
-    started inside the object (then the open jaw would already be inside it, i.e. the object is
-    wider than the opening there), and the contacts end up at least the gripper's minimum opening
-    apart. Points and normals of invalid grasps are NaN.
-    """
-
-    points: FloatArray
-    normals: FloatArray
-    valid: FloatArray
-
-    def __len__(self) -> int:
-        return len(self.valid)
 
 
 def close_jaws(

@@ -17,14 +17,15 @@ from functools import partial
 import numpy as np
 
 from tslp_core.errors import InputError
-from tslp_core.types import FloatArray, ParallelJawGrasps, PlacedObject
+from tslp_core.types import Contacts, FloatArray, ParallelJawGrasps, PlacedObject
 from tslp_grippers.collision import fingers_collide
-from tslp_grippers.contacts import Contacts, close_jaws
+from tslp_grippers.contacts import close_jaws
 
 
 @dataclass(frozen=True)
 class ParallelJawGripper:
-    """Two opposed fingers closing along the grasp axis.
+    """Two opposed fingers closing along the grasp axis: tslp's implementation of
+    :class:`tslp_core.protocols.ParallelJawGripper`.
 
     ``min_opening``/``max_opening`` (m): the jaws cannot close further than ``min_opening`` nor
     open wider than ``max_opening``. ``force_limit`` (N): the largest normal force one jaw can

@@ -56,8 +56,8 @@ from typing import Any
 import numpy as np
 
 from tslp_core.errors import InputError
+from tslp_core.protocols import ParallelJawGripper, missing_members
 from tslp_core.types import FloatArray, ParallelJawGrasps, PlacedObject
-from tslp_grippers.parallel_jaw import ParallelJawGripper
 from tslp_wrench.basis import closing_within_cone, dexnet_torsion_coefficient
 from tslp_wrench.perturb import perturbed_trials
 from tslp_wrench.presets import DEFAULTS, PRESETS
@@ -105,11 +105,12 @@ class RobustWrenchOracle:
         torsion: str | None = None,
         preset: str | None = None,
     ) -> None:
-        needed = ("contacts", "collides", "grasp_arrays", "torsion_coefficient", "friction", "force_limit")
-        if getattr(gripper, "kind", None) != "parallel-jaw" or not all(hasattr(gripper, a) for a in needed):
+        missing = missing_members(gripper, ParallelJawGripper)
+        if missing or gripper.kind != "parallel-jaw":
+            lacks = f"it lacks {', '.join(missing)}" if missing else f"its kind is {gripper.kind!r}"
             raise InputError(
-                f"the wrench oracle needs a parallel-jaw gripper with a contact model, got "
-                f"{getattr(gripper, 'name', gripper)!r}: choose one of yumi, robotiq-85, baxter"
+                f"the wrench oracle needs a parallel-jaw gripper (tslp_core.protocols.ParallelJawGripper), "
+                f"but {getattr(gripper, 'name', type(gripper).__name__)!r} is not one: {lacks}"
             )
         self.gripper = gripper
         if preset is not None and preset not in PRESETS:
