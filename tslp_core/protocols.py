@@ -162,12 +162,13 @@ class Policy(Protocol):
 def missing_members(component: Any, protocol: type) -> list[str]:
     """The members of ``protocol`` (its attributes and methods, its bases' included) that
     ``component`` lacks, in declaration order: what an error message should name."""
-    names: list[str] = []
+    attributes: list[str] = []
+    methods: list[str] = []
     for cls in reversed(protocol.__mro__):
         if cls is object or cls is Protocol or not getattr(cls, "_is_protocol", False):
             continue
-        declared = list(getattr(cls, "__annotations__", {})) + [
-            name for name, value in vars(cls).items() if callable(value) and not name.startswith("_")
-        ]
-        names += [name for name in declared if not name.startswith("_") and name not in names]
-    return [name for name in names if not hasattr(component, name)]
+        attributes += [name for name in getattr(cls, "__annotations__", {}) if not name.startswith("_")]
+        methods += [name for name, value in vars(cls).items() if callable(value) and not name.startswith("_")]
+    lacking = [name for name in attributes if not hasattr(component, name)]
+    lacking += [name for name in methods if not callable(getattr(component, name, None))]
+    return list(dict.fromkeys(lacking))
