@@ -112,11 +112,11 @@ def test_steps_below_one(arms):
 
 
 @pytest.mark.parametrize(("reference", "message"), [
-    ("ts:S=abc", "policy 'ts': parameter S must be a number (default 0.0), got 'abc'"),
-    ("ts:S=", "policy 'ts': parameter S must be a number (default 0.0), got ''"),
-    ("ucb1:S=abc", "policy 'ucb1': parameter S must be a number (default 0.0), got 'abc'"),
-    ("bayes-ucb:S=true", "policy 'bayes-ucb': parameter S must be a number (default 0.0), got True"),
-    ("epsilon-greedy:epsilon=abc", "policy 'epsilon-greedy': parameter epsilon must be a number (default 0.1), got 'abc'"),
+    ("ts:S=abc", "policy 'ts': parameter S must be a number, got 'abc'"),
+    ("ts:S=", "policy 'ts': parameter S must be a number, got ''"),
+    ("ucb1:S=abc", "policy 'ucb1': parameter S must be a number, got 'abc'"),
+    ("bayes-ucb:S=true", "policy 'bayes-ucb': parameter S must be a number, got True"),
+    ("epsilon-greedy:epsilon=abc", "policy 'epsilon-greedy': parameter epsilon must be a number, got 'abc'"),
 ])
 def test_a_parameter_of_the_wrong_type_is_one_line_not_a_traceback(arms, reference, message):
     result = invoke("bandit", arms(**good_arrays()), "--policies", reference, "--steps", "10")

@@ -14,7 +14,7 @@ import pytest
 from tslp_core import hookimpl
 from tslp_core.errors import PluginError
 from tslp_core.plugins import DISABLE_AUTOLOAD_ENV, build_registry
-from tslp_core.specs import PolicySpec
+from tslp_core.specs import PolicySpec, parameter_help
 
 REPO = Path(__file__).resolve().parents[1]
 DEMO_ARMS = REPO / "examples" / "arms" / "demo.npz"
@@ -295,13 +295,74 @@ def test_an_event_hook_that_raises_is_reported_once_and_the_experiment_finishes(
     assert heard == [0, 1, 2] and report.stats("oracle").mean == pytest.approx(90.0)
 
 
-def test_plugins_lists_every_components_parameters_with_type_and_default():
+def test_plugins_lists_every_components_parameters_with_type_default_and_help():
     """Fault 5: nothing showed a component's parameters."""
     listing = json.loads(run_tslp("plugins", "--json").stdout)
     by_name = {(c["kind"], c["name"]): c for c in listing["components"]}
     assert by_name[("policy", "epsilon-greedy")]["parameters"] == [
-        {"name": "epsilon", "type": "float", "default": 0.1}, {"name": "S", "type": "float", "default": 0.0}
+        {"name": "epsilon", "type": "float", "default": 0.1,
+         "help": "probability of a uniformly random arm at each step, in [0, 1]"},
+        {"name": "S", "type": "float", "default": 0.0,
+         "help": "prior strength of the Beta posterior whose mean is followed (0: uniform)"},
     ]
-    assert {"name": "table_clearance", "type": "float", "default": 0.005} in by_name[("sampler", "antipodal")]["parameters"]
+    sampler = {p["name"]: p for p in by_name[("sampler", "antipodal")]["parameters"]}
+    assert sampler["table_clearance"]["default"] == 0.005 and "above the table" in sampler["table_clearance"]["help"]
+    undocumented = [(c["name"], p["name"]) for c in listing["components"] for p in c["parameters"] if not p["help"]]
+    assert undocumented == []
     verbose = run_tslp("plugins", "-v").stdout
-    assert "parameters: epsilon: float = 0.1, S: float = 0.0" in verbose
+    assert "  epsilon: float = 0.1  probability of a uniformly random arm at each step, in [0, 1]" in verbose
+
+
+def test_parameter_help_comes_from_param_lines_of_the_factory_and_its_bases():
+    class Base:
+        """A base.
+
+        :param S: prior strength,
+            over two lines
+        :param tau: the base's word
+        """
+
+        def __init__(self, S: float = 0.0, tau: float = 1.0) -> None: ...
+
+    class Child(Base):
+        """A child.
+
+        :param tau: temperature of the softmax
+        """
+
+    assert parameter_help(Child) == {"S": "prior strength, over two lines", "tau": "temperature of the softmax"}
+
+
+@pytest.mark.parametrize(("annotation", "default", "value", "expected"), [
+    ("int | None", None, 25, 25),
+    ("int | None", None, 25.0, 25),
+    ("float", 0.0, 5, 5),
+    ("float | None", None, "1e-3", 1e-3),
+    ("str | os.PathLike[str] | None", None, 123, "123"),
+    ("bool", True, False, False),
+])
+def test_parameters_are_converted_to_their_declared_type(annotation, default, value, expected):
+    def factory(x=default):
+        return x
+
+    factory.__annotations__ = {"x": annotation}
+    got = PolicySpec("typed", factory, "a typed factory").build(x=value)
+    assert got == expected and type(got) is type(expected)
+
+
+@pytest.mark.parametrize(("annotation", "default", "value", "message"), [
+    ("int | None", None, 2.5, "policy 'typed': parameter x must be an integer, got 2.5"),
+    ("int", 3, "abc", "policy 'typed': parameter x must be an integer, got 'abc'"),
+    ("float | None", None, "fast", "policy 'typed': parameter x must be a number, got 'fast'"),
+    ("bool", True, 1, "policy 'typed': parameter x must be true or false, got 1"),
+])
+def test_a_parameter_of_the_wrong_type_is_one_line_before_any_work(annotation, default, value, message):
+    built = []
+
+    def factory(x=default):
+        built.append(x)
+
+    factory.__annotations__ = {"x": annotation}
+    with pytest.raises(PluginError) as caught:
+        PolicySpec("typed", factory, "a typed factory").build(x=value)
+    assert str(caught.value) == message and built == []

@@ -65,18 +65,21 @@ class ComponentSpec:
 
     def parameter_info(self) -> list[dict[str, Any]]:
         """Every parameter a user may set: its name, type (the annotation, else the default's
-        type) and default, as ``tslp plugins --json`` lists them."""
-        signature = inspect.signature(self.resolve_factory())
-        defaults = self._defaults()
+        type), default and one-line help (the factory's ``:param name:`` docstring line), as
+        ``tslp plugins -v`` and ``--json`` list them."""
+        factory = self.resolve_factory()
+        signature = inspect.signature(factory)
+        described = parameter_help(factory)
         info = []
-        for name, default in defaults.items():
+        for name, default in self._defaults().items():
             annotation = signature.parameters[name].annotation
             if annotation is inspect.Parameter.empty:
                 kind = "any" if default is None else type(default).__name__
             else:
                 kind = annotation if isinstance(annotation, str) else getattr(annotation, "__name__", str(annotation))
             shown = default if default is None or isinstance(default, (bool, int, float, str)) else repr(default)
-            info.append({"name": name, "type": kind, "default": self.defaults.get(name, shown)})
+            info.append({"name": name, "type": kind, "default": self.defaults.get(name, shown),
+                         "help": described.get(name, "")})
         return info
 
     def _defaults(self) -> dict[str, Any]:
@@ -87,20 +90,20 @@ class ComponentSpec:
             if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD) and p.default is not p.empty
         }
 
-    def _check_types(self, params: dict[str, Any], defaults: dict[str, Any]) -> None:
-        """A parameter whose default is a number (or a flag) must be given as one: ``S=abc`` is a
-        one-line error here rather than a TypeError deep inside the component."""
+    def _checked(self, params: dict[str, Any]) -> dict[str, Any]:
+        """``params`` converted to the scalar type each parameter declares (its annotation, else
+        its default's type): ``S=abc`` or ``n_trials=2.5`` is a one-line error here rather than a
+        TypeError deep inside the component; a number given for a text parameter becomes text."""
+        signature = inspect.signature(self.resolve_factory())
+        checked = {}
         for key, value in params.items():
-            default = defaults[key]
-            if isinstance(default, bool) and not isinstance(value, bool):
-                raise PluginError(f"{self.kind} {self.name!r}: parameter {key} must be true or false, got {value!r}")
-            if isinstance(default, (int, float)) and not isinstance(default, bool) and not _is_number(value):
-                raise PluginError(
-                    f"{self.kind} {self.name!r}: parameter {key} must be a number (default {default!r}), got {value!r}"
-                )
+            parameter = signature.parameters[key]
+            wanted = scalar_type(parameter.annotation, parameter.default)
+            checked[key] = _convert(value, wanted, f"{self.kind} {self.name!r}: parameter {key}")
+        return checked
 
     def build(self, *args: Any, **params: Any) -> Any:
-        """Call the factory with the spec's defaults overridden by ``params``."""
+        """Call the factory with the spec's defaults overridden by ``params`` (checked first)."""
         factory = self.resolve_factory()
         defaults = self._defaults()
         unknown = sorted(set(params) - set(defaults))
@@ -108,10 +111,9 @@ class ComponentSpec:
             choices = ", ".join(defaults) or "none"
             raise PluginError(
                 f"{self.kind} {self.name!r} has no parameter {', '.join(map(repr, unknown))}; "
-                f"parameters: {choices}"
+                f"parameters: {choices} (tslp plugins -v describes them)"
             )
-        self._check_types(params, defaults)
-        return factory(*args, **{**self.defaults, **params})
+        return factory(*args, **{**self.defaults, **self._checked(params)})
 
 
 @dataclass(frozen=True)
@@ -162,17 +164,91 @@ SPEC_KINDS: dict[str, type[ComponentSpec]] = {
 }
 
 
-def _is_number(value: Any) -> bool:
-    """A real number, or a string that reads as one (components convert those themselves)."""
+_SCALARS: dict[str, type] = {"bool": bool, "int": int, "float": float, "str": str}
+
+
+def scalar_type(annotation: Any, default: Any) -> type | None:
+    """The scalar type a parameter takes, or None when it takes anything.
+
+    From the annotation when there is one (``float | None`` -> float, ``int | float`` -> float,
+    ``str | os.PathLike[str] | None`` -> str), else from the default's type.
+    """
+    if annotation is inspect.Parameter.empty:
+        return None if default is None else _SCALARS.get(type(default).__name__)
+    text = annotation if isinstance(annotation, str) else getattr(annotation, "__name__", str(annotation))
+    names = {part.strip() for part in text.split("|")} - {"None"}
+    scalars = {name for name in names if name in _SCALARS}
+    if scalars == {"int", "float"}:
+        return float
+    if "str" in scalars:
+        return str
+    if len(scalars) == 1 and scalars == names:
+        return _SCALARS[scalars.pop()]
+    return None
+
+
+def _convert(value: Any, wanted: type | None, what: str) -> Any:
+    """``value`` as a ``wanted`` (checked), or a one-line PluginError naming ``what``."""
+    if wanted is None or value is None:
+        return value
+    if wanted is bool:
+        if isinstance(value, bool):
+            return value
+        raise PluginError(f"{what} must be true or false, got {value!r}")
+    if wanted is str:
+        return value if isinstance(value, str) else str(value).lower() if isinstance(value, bool) else str(value)
+    number = _as_number(value)
+    if number is None:
+        raise PluginError(f"{what} must be {'an integer' if wanted is int else 'a number'}, got {value!r}")
+    if wanted is int:
+        if not float(number).is_integer():
+            raise PluginError(f"{what} must be an integer, got {value!r}")
+        return int(number)
+    return number
+
+
+def _as_number(value: Any) -> int | float | None:
+    """A real number as given (an int stays an int), a string that reads as one, else None."""
     if isinstance(value, bool):
-        return False
+        return None
     if isinstance(value, (int, float)):
-        return True
+        return value
     try:
-        float(value)
+        return float(value)
     except (TypeError, ValueError):
-        return False
-    return True
+        return None
+
+
+_PARAM_LINE = re.compile(r"^\s*:param\s+(\w+):\s*(.*)$")
+
+
+def parameter_help(factory: Callable[..., Any]) -> dict[str, str]:
+    """``{name: help}`` from the factory's ``:param name: help`` docstring lines (a class's own
+    docstring and its ``__init__``'s, then its bases' for what they leave out; a
+    ``functools.partial``'s function's). A help text may run on over continuation lines; it ends
+    at a blank line or the next field."""
+    target = getattr(factory, "func", factory)
+    owners = [c for c in inspect.getmro(target) if c is not object] if inspect.isclass(target) else [target]
+    docs = []
+    for owner in owners:
+        docs.append(owner.__dict__.get("__doc__") if inspect.isclass(owner) else owner.__doc__)
+        if inspect.isclass(owner) and "__init__" in owner.__dict__:
+            docs.append(owner.__dict__["__init__"].__doc__)
+    described: dict[str, str] = {}
+    for doc in docs:
+        found: dict[str, str] = {}
+        current = None
+        for line in inspect.cleandoc(doc or "").splitlines():
+            match = _PARAM_LINE.match(line)
+            if match:
+                current = match.group(1)
+                found[current] = match.group(2).strip()
+            elif current and line.strip() and not line.lstrip().startswith(":"):
+                found[current] += " " + line.strip()
+            else:
+                current = None
+        described = {**found, **described}  # what a class says itself wins over its bases
+    return described
 
 
 def _parse_value(text: str) -> Any:

@@ -290,7 +290,26 @@ def make_sampler(gripper: Gripper, preset: str | None = None, **params: Any) -> 
     """The registered factory of sampler "antipodal": the gripper, optionally a ``preset``
     (``dexnet-2.0`` or ``dexnet-4.0``: gqcnn's settings, :mod:`tslp_antipodal.presets`), then any
     AntipodalParams field by keyword, which wins over the preset (the signature lists them, so
-    the registry can offer and check them)."""
+    the registry can offer and check them). :class:`~tslp_antipodal.params.AntipodalParams`
+    gives each value's source and reasons.
+
+    :param preset: "dexnet-2.0" or "dexnet-4.0": gqcnn's settings for every value not given
+    :param depth_grad_sigma: sigma in pixels of the smoothing before the depth gradient
+    :param depth_grad_thresh: depth gradient in m/px above which a pixel is an edge
+    :param table_clearance: a contact's surface must stand this many metres above the table
+    :param thin_edges: keep one-pixel edges (non-maximum suppression across the edge)
+    :param friction_coef: friction coefficient of the antipodal test (None: the gripper's)
+    :param min_dist_from_boundary: pixels between a grasp centre and the image border
+    :param min_grasp_dist: two grasps closer than this (pixels, with the weights below) are one
+    :param angle_dist_weight: pixels per radian of axis angle in the grasp distance
+    :param depth_dist_weight: pixels per metre of grasp depth in the grasp distance
+    :param jaw_clearance: reject a jaw that would meet a higher surface before its contact
+    :param contact_margin_px: pixels next to a contact left out of the jaw clearance test
+    :param min_depth_offset: least grasp depth below the highest point between the contacts (m)
+    :param max_depth_offset: largest grasp depth below that point (m)
+    :param max_rejection_samples: pixel pairs drawn in all before giving up
+    :param batch_size: pairs drawn and tested at once (same seed and batch size: same grasps)
+    """
     if preset is None:
         return AntipodalSampler(gripper, **params)
     if preset not in PRESETS:

@@ -22,8 +22,8 @@ def default_weights_path() -> Path:
 class GQCNNPrior:
     """P(success) of parallel-jaw grasps from a trained GQ-CNN.
 
-    ``model_path`` None means the shipped weights. ``chunk`` grasps go through the network at a
-    time (see network.CHUNK).
+    :param model_path: a checkpoint written by `tslp prior train`; None means the shipped weights
+    :param chunk: grasps sent through the network at a time (memory against speed)
     """
 
     def __init__(self, model_path: str | os.PathLike[str] | None = None, *, chunk: int = 128) -> None:

@@ -157,7 +157,15 @@ def preset(
     table_margin: float | None = None,
     collision_grid: int | None = None,
 ) -> ParallelJawGripper:
-    """One of :data:`PRESETS`, with any of its contact-model settings overridden."""
+    """One of :data:`PRESETS`, with any of its contact-model settings overridden.
+
+    :param friction: Coulomb friction coefficient of the finger pads (None: 0.5)
+    :param finger_depth: how far the fingertips reach beyond the grasp centre, in metres (None: 0.005)
+    :param soft_finger_radius: radius of a pad's contact patch in metres, for torsional friction
+        (None: 0.005)
+    :param table_margin: how far above the table the fingertips must stay, in metres (None: 0.002)
+    :param collision_grid: rays per side of a finger's cross-section in the collision test (None: 3)
+    """
     if name not in PRESETS:
         raise InputError(f"unknown parallel-jaw gripper {name!r}; choose one of {', '.join(PRESETS)}")
     overrides = {

@@ -16,8 +16,8 @@ from tslp_core.objects import DEFAULT_MASS, MESH_EXTENSIONS, ObjectModel, valida
 class MeshFiles:
     """Objects read from mesh files; the object id is the file's path.
 
-    ``scale`` multiplies the file's coordinates to give metres (0.001 for a mesh in millimetres);
-    ``mass`` is in kg (default :data:`tslp_core.objects.DEFAULT_MASS`).
+    :param scale: factor from the file's units to metres (0.001 for a mesh in millimetres)
+    :param mass: the object's mass in kg
     """
 
     name = "mesh"

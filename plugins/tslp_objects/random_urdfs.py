@@ -34,7 +34,12 @@ class RandomUrdfs:
     ``obj_target_scale: 0.040`` in its ``cfg/api_defaults.yaml``): the mesh is moved into its
     principal-axis frame, centred on its bounding box, and scaled so that its smallest
     bounding-box dimension in that frame is ``target_size`` metres. ``scaling="urdf"`` keeps the
-    URDF's frame and mesh scale. ``mass`` in kg; None takes the URDF's ``<mass>`` (0.1 kg).
+    URDF's frame and mesh scale.
+
+    :param scaling: "dexnet" (principal frame, smallest side scaled to target_size) or "urdf"
+        (the URDF's own frame and scale)
+    :param target_size: the smallest bounding-box side in metres, with scaling="dexnet"
+    :param mass: the object's mass in kg; None takes the URDF's <mass> (0.1 kg)
     """
 
     name = "random-urdfs"

@@ -9,7 +9,11 @@ from tslp_core.types import BanditProblem, FloatArray, IntArray
 
 
 class BetaPosteriorPolicy:
-    """Holds Beta(alpha, beta) for every (run, arm), starting from TSLP's prior of strength S."""
+    """Holds Beta(alpha, beta) for every (run, arm), starting from TSLP's prior of strength S.
+
+    :param S: prior strength: the prior q counts as S pseudo-trials, Beta(S q, S (1 - q));
+        0 gives the uniform Beta(1, 1)
+    """
 
     def __init__(self, S: float = 0.0) -> None:
         beta_prior(np.array([0.5]), S)  # validates S now, not at the first reset

@@ -68,6 +68,8 @@ class UCB1(IndexPolicy):
 
     With S > 0 every arm starts with S pseudo-pulls whose mean is the prior q (clipped like the
     Beta prior), so the prior counts as S observations; with S = 0 each arm is tried once first.
+
+    :param S: pseudo-pulls per arm at the prior q before any real pull (0: none)
     """
 
     def __init__(self, S: float = 0.0) -> None:
@@ -109,7 +111,11 @@ class BayesUCB(BetaPosteriorPolicy, IndexPolicy):
 
 class EpsilonGreedy(BetaPosteriorPolicy):
     """With probability epsilon a uniformly random arm, otherwise the best posterior mean
-    (Beta posterior with TSLP's prior of strength S)."""
+    (Beta posterior with TSLP's prior of strength S).
+
+    :param epsilon: probability of a uniformly random arm at each step, in [0, 1]
+    :param S: prior strength of the Beta posterior whose mean is followed (0: uniform)
+    """
 
     def __init__(self, epsilon: float = 0.1, S: float = 0.0) -> None:
         if not 0.0 <= epsilon <= 1.0:

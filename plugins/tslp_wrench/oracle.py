@@ -75,17 +75,23 @@ def take(grasps: ParallelJawGrasps, index: FloatArray) -> ParallelJawGrasps:
 class RobustWrenchOracle:
     """p = P(the grasp resists gravity) under Gaussian grasp-pose and friction noise.
 
-    ``translation_sigma`` and ``object_translation_sigma`` (m), ``rotation_sigma`` (rad) and
-    ``friction_sigma`` are standard deviations of the noise; friction is centred on
-    ``friction_mean`` (None: ``gripper.friction``). ``mass`` (kg; None: the object's own) and
-    ``gravity`` (m/s^2) make the load. ``residual_tolerance`` is the largest unbalanced wrench, as
-    a fraction of the object's weight, that still counts as resisted. ``torque_scaling`` (1/m;
-    None: 2 / the median bounding-box side) makes torques commensurate with forces.
-    ``collision_check`` is "every-trial" or "nominal" (once, at the unperturbed grasp: a grasp
-    that collides there has p = 0). ``torsion`` is "disc" (the gripper's
-    :meth:`~ParallelJawGripper.torsion_coefficient`) or "dexnet" (Dex-Net's ``pi r^2 mu``).
-    ``preset`` ("dexnet" or None) sets every value that is not given explicitly; a value left at
-    None takes the preset's, then tslp's default (:mod:`tslp_wrench.presets`).
+    A value left at None takes the preset's, then tslp's default (:mod:`tslp_wrench.presets`).
+
+    :param n_trials: perturbed trials per grasp; p is the share that hold (default 25)
+    :param translation_sigma: standard deviation of the grasp centre's offset, in metres (0.0025)
+    :param rotation_sigma: standard deviation of the grasp's rotation, in radians (0.01)
+    :param friction_sigma: standard deviation of the friction coefficient (0.1)
+    :param residual_tolerance: largest unbalanced wrench, as a share of the weight, that still
+        counts as resisted (0.01)
+    :param gravity: gravitational acceleration in m/s^2 (9.81)
+    :param mass: the load's mass in kg (None: the object's own)
+    :param friction_mean: mean friction coefficient (None: the gripper's friction)
+    :param object_translation_sigma: standard deviation of the object's offset, in metres (0)
+    :param torque_scaling: 1/m factor making torques commensurate with forces (None: 2 / the
+        median bounding-box side)
+    :param collision_check: "every-trial" or "nominal" (once, at the unperturbed grasp)
+    :param torsion: "disc" (the gripper's torsion_coefficient) or "dexnet" (pi r^2 mu)
+    :param preset: "dexnet" sets every value not given to Dex-Net's (docs/dexnet_parameters.md)
     """
 
     def __init__(

@@ -49,9 +49,12 @@ def plugins(as_json: bool, verbose: bool) -> None:
     click.echo(f"{'kind':<{widths[0]}}  {'name':<{widths[1]}}  {'plugin':<{widths[2]}}  help")
     for row, component in zip(rows, components):
         click.echo(f"{row[0]:<{widths[0]}}  {row[1]:<{widths[1]}}  {row[2]:<{widths[2]}}  {row[3]}")
-        if verbose and component["parameters"]:
-            described = ", ".join(f"{p['name']}: {p['type']} = {p['default']!r}" for p in component["parameters"])
-            click.echo(f"{'':<{widths[0] + widths[1] + 4}}parameters: {described}")
+        if verbose and isinstance(component["parameters"], str):
+            click.echo(f"{'':<{widths[0] + 2}}parameters {component['parameters']}")
+        elif verbose:
+            for parameter in component["parameters"]:
+                declared = f"{parameter['name']}: {parameter['type']} = {parameter['default']!r}"
+                click.echo(f"{'':<{widths[0] + 2}}  {declared}  {parameter['help']}".rstrip())
     for p in registry.plugins:
         if p.status == "loaded":
             continue
