@@ -366,3 +366,76 @@ def test_a_parameter_of_the_wrong_type_is_one_line_before_any_work(annotation, d
     with pytest.raises(PluginError) as caught:
         PolicySpec("typed", factory, "a typed factory").build(x=value)
     assert str(caught.value) == message and built == []
+
+
+CSV_WRITER = """
+    import csv
+    from tslp_core import hookimpl
+    from tslp_core.specs import OptionSpec
+
+    @hookimpl
+    def tslp_register_options():
+        return [OptionSpec("csv", None, "file to write one row per (arm set, policy) to", type=str),
+                OptionSpec("digits", 3, "decimals of the scores")]
+
+    @hookimpl
+    def tslp_policy_evaluated(experiment, arm_set, policy, result):
+        options = experiment.options["scores"]
+        if options["csv"]:
+            with open(options["csv"], "a", newline="") as handle:
+                csv.writer(handle).writerow([arm_set.index, policy, round(float(result.scores.mean()), options["digits"])])
+"""
+
+
+@pytest.fixture
+def csv_plugin(tmp_path):
+    install_distribution(tmp_path, "tslp-scores", {"tslp_scores": CSV_WRITER}, {"scores": "tslp_scores"})
+    return tmp_path
+
+
+def test_a_plugin_declares_options_that_reach_its_hooks_converted(csv_plugin, tmp_path):
+    """Fault 8: an event-hook plugin had to read an environment variable for its options."""
+    out = tmp_path / "scores.csv"
+    done = run_tslp("bandit", str(DEMO_ARMS), "--policies", "greedy,oracle", "--steps", "20",
+                    "--plugin-option", f"scores.csv={out}", "--plugin-option", "scores.digits=1", path=csv_plugin)
+    assert done.returncode == 0, done.stderr
+    rows = out.read_text().splitlines()
+    assert [row.split(",")[1] for row in rows] == ["greedy", "oracle"] * (len(rows) // 2) and len(rows) >= 2
+    assert all(len(row.split(",")[2].partition(".")[2]) <= 1 for row in rows)
+    listing = run_tslp("plugins", "-v", path=csv_plugin).stdout
+    assert "scores.digits: int = 3  decimals of the scores" in listing
+
+
+@pytest.mark.parametrize(("option", "message"), [
+    ("scores.digits=many", "plugin option scores.digits must be an integer, got 'many'"),
+    ("scores.csvv=a.csv", "plugin 'scores' has no option 'csvv'; its options: csv, digits. Did you mean scores.csv?"),
+    ("nobody.x=1", "plugin 'nobody' declares no options; plugins with options: scores"),
+    ("scores-csv", "cannot read plugin option 'scores-csv': write PLUGIN.NAME=VALUE"),
+])
+def test_a_bad_plugin_option_is_a_usage_error_before_any_work(csv_plugin, option, message):
+    done = run_tslp("bandit", str(DEMO_ARMS), "--plugin-option", option, path=csv_plugin)
+    assert done.returncode == 2 and message in done.stderr, done.stderr
+    assert "Traceback" not in done.stderr
+
+
+def test_one_plugin_is_disabled_by_name_and_the_others_load(third_party):
+    done = run_tslp("plugins", "--json", path=third_party, env={"TSLP_DISABLE_PLUGINS": "first-arm, broken"})
+    status = {p["name"]: (p["status"], p["error"]) for p in json.loads(done.stdout)["plugins"]}
+    assert status["first-arm"] == ("disabled", "TSLP_DISABLE_PLUGINS names it")
+    assert status["broken"][0] == "disabled" and status["policies"][0] == "loaded"
+    assert "broken" not in done.stderr
+
+
+def test_plugins_hooks_shows_who_implements_each_hook(csv_plugin):
+    table = json.loads(run_tslp("plugins", "--hooks", "--json", path=csv_plugin).stdout)
+    assert table["tslp_register_options"] == ["scores"]
+    assert sorted(table["tslp_policy_evaluated"]) == ["rerun", "scores"]
+    assert table["tslp_register_samplers"] == ["antipodal"] and list(table)[0] == "tslp_register_policies"
+
+
+def test_explore_says_so_when_no_plugin_writes_the_recording(tmp_path):
+    out = tmp_path / "run.rrd"
+    done = run_tslp("explore", "--arms", "10", "--arm-sets", "1", "--runs", "1", "--steps", "10", "--policies", "greedy",
+                    "--out", str(out), env={"TSLP_DISABLE_PLUGINS": "rerun"})
+    assert done.returncode == 0, done.stderr
+    assert "no plugin wrote the recording" in done.stderr and "recording:" not in done.stdout and not out.exists()

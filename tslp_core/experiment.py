@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -155,9 +155,15 @@ def run_experiment(
     registry: Registry | None = None,
     keep_history: bool = False,
     progress: bool = False,
+    plugin_options: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> BanditReport:
-    """Run every policy ``n_runs`` times on every arm set and fire the experiment's events."""
+    """Run every policy ``n_runs`` times on every arm set and fire the experiment's events.
+
+    ``plugin_options`` (``{"plugin": {"name": value}}``) reach the event hooks as
+    ``experiment.options`` (:meth:`~tslp_core.plugins.Registry.resolve_options`).
+    """
     registry = registry or get_registry()
+    options = registry.resolve_options(plugin_options)
     protocol = protocol or EvaluationProtocol()
     seed = check_seed(seed)
     n_runs = check_count("runs", n_runs)
@@ -179,6 +185,7 @@ def run_experiment(
         config=config,
         plugins=registry.versions(),
         policies=policies,
+        options=options,
     )
     registry.notify("tslp_experiment_started", experiment=info)
     for arm_set in arm_sets:

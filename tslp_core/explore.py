@@ -8,14 +8,15 @@ prior, oracle or gripper plugs in here without changes.
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+import warnings
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from tslp_core.arms import build_world, sample_arm_sets
 from tslp_core.bandit import EvaluationProtocol
-from tslp_core.errors import InputError, check_count
+from tslp_core.errors import InputError, PluginWarning, check_count
 from tslp_core.experiment import (
     PAPER_POLICIES, BanditReport, PolicyOutcome, check_experiment_memory, check_policies, run_experiment,
 )
@@ -98,15 +99,18 @@ def explore(
     progress: bool = False,
     object_params: dict[str, Any] | None = None,
     registry: Registry | None = None,
+    plugin_options: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> ExploreResult:
     """Explore one object pose: sample ``n_sets`` x ``n_arms`` grasps, score them with the prior
     and the oracle, and run every policy ``n_runs`` times on each set.
 
     ``sensor`` names the depth camera's model (:data:`tslp_core.sensor.SENSORS`), ``world`` the
     physics of the truth (:data:`tslp_core.physics.WORLDS`). ``record`` is the path of a rerun
-    recording (.rrd) that the logger plugin writes; None for none.
+    recording (.rrd) that the logger plugin writes; None for none. ``plugin_options`` go to the
+    event hooks (:func:`~tslp_core.experiment.run_experiment`), checked before any work.
     """
     registry = registry or get_registry()
+    registry.resolve_options(plugin_options)
     seed = check_seed(seed)
     protocol = protocol or EvaluationProtocol()
     n_arms = check_count("arms", n_arms)
@@ -148,6 +152,12 @@ def explore(
     }
     report = run_experiment(
         arm_sets, policies, n_runs=n_runs, protocol=protocol, seed=seed, workers=workers, command="explore",
-        config=config, registry=registry, keep_history=True, progress=progress,
+        config=config, registry=registry, keep_history=True, progress=progress, plugin_options=plugin_options,
     )
+    if recording is not None and not recording.exists():
+        warnings.warn(PluginWarning(
+            f"no plugin wrote the recording {recording}: the recorder plugin (rerun) is not loaded; "
+            "see `tslp plugins`"
+        ), stacklevel=2)
+        recording = None
     return ExploreResult(model, placed, observation, report, recording)

@@ -23,6 +23,7 @@ if TYPE_CHECKING:
     from tslp_core.specs import (
         GripperSpec,
         ObjectSourceSpec,
+        OptionSpec,
         OracleSpec,
         PolicySpec,
         PriorSpec,
@@ -101,6 +102,19 @@ def tslp_register_object_sources() -> Sequence[ObjectSourceSpec]:
     Called once when the registry is built.
 
     :return: a sequence of :class:`~tslp_core.specs.ObjectSourceSpec`.
+    """
+
+
+@hookspec
+def tslp_register_options() -> Sequence[OptionSpec]:
+    """Declare options of this plugin, for its event hooks (an output path, a flush interval).
+
+    Called once when the registry is built. Users set them on any command that runs an
+    experiment with ``--plugin-option PLUGIN.NAME=VALUE`` (repeatable); values are converted to
+    the declared type and checked before any work, and reach every event hook as
+    ``experiment.options[PLUGIN][NAME]`` (the default where not given).
+
+    :return: a sequence of :class:`~tslp_core.specs.OptionSpec`, names unique within the plugin.
     """
 
 

@@ -4,7 +4,8 @@ pluggy's ``load_setuptools_entrypoints`` stops at the first plugin that fails to
 each entry point of the ``tslp`` group is imported and registered on its own, so that a broken
 plugin is reported by name (with its error) and the rest still load. Setting the environment
 variable ``TSLP_DISABLE_PLUGIN_AUTOLOAD`` to a non-empty value skips every entry point that does
-not belong to the ``tslp`` distribution itself.
+not belong to the ``tslp`` distribution itself; ``TSLP_DISABLE_PLUGINS=name,name`` skips the
+plugins of those entry-point names (any plugin, tslp's own included).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import difflib
 import os
 import traceback
 import warnings
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from functools import lru_cache
 from importlib.metadata import EntryPoint, entry_points
@@ -23,11 +24,12 @@ import pluggy
 
 from tslp_core import hookspecs
 from tslp_core.errors import PluginError, PluginWarning, TslpError
-from tslp_core.specs import SPEC_KINDS, ComponentSpec
+from tslp_core.specs import SPEC_KINDS, ComponentSpec, OptionSpec
 
 ENTRY_POINT_GROUP = "tslp"
 FIRST_PARTY_DISTRIBUTION = "tslp"
 DISABLE_AUTOLOAD_ENV = "TSLP_DISABLE_PLUGIN_AUTOLOAD"
+DISABLE_PLUGINS_ENV = "TSLP_DISABLE_PLUGINS"
 
 _REGISTRATION_HOOKS = {
     "policy": "tslp_register_policies",
@@ -64,6 +66,7 @@ class Registry:
     plugin_manager: pluggy.PluginManager
     plugins: list[PluginInfo]
     components: dict[str, dict[str, ComponentSpec]] = field(default_factory=dict)
+    options: dict[str, dict[str, OptionSpec]] = field(default_factory=dict)  # plugin -> name -> spec
     silenced: set[str] = field(default_factory=set)  # plugins whose event hook raised
 
     @property
@@ -85,6 +88,31 @@ class Registry:
         close = difflib.get_close_matches(key, list(specs), n=1)
         hint = f" Did you mean {close[0]!r}?" if close else ""
         raise PluginError(f"unknown {kind} {name!r}; choices: {choices}.{hint}")
+
+    def resolve_options(self, given: Mapping[str, Mapping[str, Any]] | None = None) -> dict[str, dict[str, Any]]:
+        """Every declared plugin option, by plugin and name: the given value (converted to its
+        type) or the default. An unknown plugin or name is a one-line PluginError listing the
+        choices, raised before any work."""
+        given = given or {}
+        for plugin, values in given.items():
+            if plugin not in self.options:
+                with_options = ", ".join(sorted(self.options)) or "none"
+                raise PluginError(f"plugin {plugin!r} declares no options; plugins with options: {with_options}")
+            unknown = sorted(set(values) - set(self.options[plugin]))
+            if unknown:
+                close = difflib.get_close_matches(unknown[0], list(self.options[plugin]), n=1)
+                hint = f" Did you mean {plugin}.{close[0]}?" if close else ""
+                raise PluginError(
+                    f"plugin {plugin!r} has no option {unknown[0]!r}; its options: "
+                    f"{', '.join(sorted(self.options[plugin]))}.{hint}"
+                )
+        return {
+            plugin: {
+                name: spec.convert(given[plugin][name], plugin) if name in given.get(plugin, {}) else spec.default
+                for name, spec in specs.items()
+            }
+            for plugin, specs in self.options.items()
+        }
 
     def versions(self) -> dict[str, str]:
         """Loaded plugin name -> "distribution version", for recording with every experiment."""
@@ -137,15 +165,21 @@ def _new_manager() -> pluggy.PluginManager:
     return pm
 
 
-def _load_entry_points(pm: pluggy.PluginManager, eps: Iterable[EntryPoint], autoload: bool) -> list[PluginInfo]:
+def _load_entry_points(
+    pm: pluggy.PluginManager, eps: Iterable[EntryPoint], autoload: bool, disabled: frozenset[str] = frozenset()
+) -> list[PluginInfo]:
     """Import and register each entry point on its own; tslp's own come first, so that a third
-    party can never take a name (of a plugin or of a component) away from them."""
+    party can never take a name (of a plugin or of a component) away from them. Entry points
+    named in ``disabled`` are not imported."""
     infos = []
     owners: dict[str, str] = {}  # plugin name -> its distribution
     for ep in sorted(eps, key=lambda e: (_distribution(e)[0] != FIRST_PARTY_DISTRIBUTION, e.name)):
         dist, version = _distribution(ep)
         if not autoload and dist != FIRST_PARTY_DISTRIBUTION:
             infos.append(PluginInfo(ep.name, dist, version, "disabled", f"{DISABLE_AUTOLOAD_ENV} is set"))
+            continue
+        if ep.name in disabled:
+            infos.append(PluginInfo(ep.name, dist, version, "disabled", f"{DISABLE_PLUGINS_ENV} names it"))
             continue
         if ep.name in owners:
             infos.append(PluginInfo(
@@ -182,14 +216,18 @@ def _hook_names(pm: pluggy.PluginManager) -> list[str]:
     return [name for name in dir(pm.hook) if name.startswith("tslp_") and getattr(pm.hook, name).has_spec()]
 
 
-def _collect_components(pm: pluggy.PluginManager, infos: list[PluginInfo]) -> dict[str, dict[str, ComponentSpec]]:
-    """Call each plugin's registration hooks on its own, so a failure is pinned on that plugin.
+def _collect_components(
+    pm: pluggy.PluginManager, infos: list[PluginInfo]
+) -> tuple[dict[str, dict[str, ComponentSpec]], dict[str, dict[str, OptionSpec]]]:
+    """Call each plugin's registration hooks on its own, so a failure is pinned on that plugin:
+    its components by kind and name, and its options by plugin and name.
 
     A plugin whose hook raises, returns something other than specs, or registers a name another
     plugin already has (tslp's own plugins register first) is marked broken and unregistered,
-    its components removed: the others keep working."""
+    its components and options removed: the others keep working."""
     by_name = {info.name: i for i, info in enumerate(infos) if info.status == "loaded"}
     components: dict[str, dict[str, ComponentSpec]] = {kind: {} for kind in _REGISTRATION_HOOKS}
+    options: dict[str, dict[str, OptionSpec]] = {}
 
     def mark_broken(plugin_name: str, error: str, trace: str = "") -> None:
         info = infos[by_name[plugin_name]]
@@ -197,6 +235,7 @@ def _collect_components(pm: pluggy.PluginManager, infos: list[PluginInfo]) -> di
             info.name, info.distribution, info.version, "broken", error, trace, warnings=info.warnings
         )
         pm.unregister(name=plugin_name)
+        options.pop(plugin_name, None)
         for table in components.values():
             for name in [n for n, s in table.items() if s.plugin == plugin_name]:
                 del table[name]
@@ -225,7 +264,22 @@ def _collect_components(pm: pluggy.PluginManager, infos: list[PluginInfo]) -> di
                 continue
             for spec in specs:
                 components[kind][spec.name] = _with_plugin(spec, plugin_name)
-    return components
+
+    for impl in pm.hook.tslp_register_options.get_hookimpls():
+        try:
+            declared = list(impl.function() or ())
+            for spec in declared:
+                if not isinstance(spec, OptionSpec):
+                    raise PluginError(f"tslp_register_options returned {type(spec).__name__}, expected OptionSpec")
+            names = [spec.name for spec in declared]
+            if len(set(names)) != len(names):
+                raise PluginError(f"option {next(n for n in names if names.count(n) > 1)!r} is declared twice")
+        except Exception as exc:
+            mark_broken(impl.plugin_name, f"tslp_register_options failed: {_one_line(exc)}", traceback.format_exc())
+            continue
+        if declared:
+            options[impl.plugin_name] = {spec.name: spec for spec in declared}
+    return components, options
 
 
 def _with_plugin(spec: ComponentSpec, plugin_name: str) -> ComponentSpec:
@@ -238,6 +292,7 @@ def build_registry(
     *,
     extra_plugins: Iterable[tuple[str, object]] = (),
     autoload: bool | None = None,
+    disabled: Iterable[str] | None = None,
 ) -> Registry:
     """Load the plugins and collect their components.
 
@@ -245,18 +300,23 @@ def build_registry(
     :param extra_plugins: (name, module-or-object) pairs registered directly, for tests.
     :param autoload: load third-party entry points; by default unless the environment variable
         ``TSLP_DISABLE_PLUGIN_AUTOLOAD`` is set.
+    :param disabled: entry-point names not to load; by default those in the comma-separated
+        environment variable ``TSLP_DISABLE_PLUGINS``.
     """
     if autoload is None:
         autoload = not os.environ.get(DISABLE_AUTOLOAD_ENV)
+    if disabled is None:
+        disabled = os.environ.get(DISABLE_PLUGINS_ENV, "").split(",")
+    disabled = frozenset(name.strip() for name in disabled if name.strip())
     if eps is None:
         eps = entry_points(group=ENTRY_POINT_GROUP)
     pm = _new_manager()
-    infos = _load_entry_points(pm, eps, autoload)
+    infos = _load_entry_points(pm, eps, autoload, disabled)
     for name, plugin in extra_plugins:
         pm.register(plugin, name=name)
         infos.append(_loaded(pm, plugin, name, "local", ""))
-    components = _collect_components(pm, infos)
-    return Registry(pm, infos, components)
+    components, options = _collect_components(pm, infos)
+    return Registry(pm, infos, components, options)
 
 
 @lru_cache(maxsize=1)

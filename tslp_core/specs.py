@@ -16,6 +16,7 @@ from typing import Any, Callable, ClassVar
 from tslp_core.errors import PluginError
 
 _NAME = re.compile(r"^[a-z0-9][a-z0-9_.\-]*$")
+_OPTION_NAME = re.compile(r"^[a-z0-9][a-z0-9_\-]*$")  # no '.': PLUGIN.NAME splits at the last one
 
 
 @dataclass(frozen=True)
@@ -157,6 +158,33 @@ class ObjectSourceSpec(ComponentSpec):
     """A source of object meshes (a dataset, a folder ...)."""
 
     kind: ClassVar[str] = "object-source"
+
+
+@dataclass(frozen=True)
+class OptionSpec:
+    """An option of a plugin (for its event hooks), set with ``--plugin-option PLUGIN.NAME=VALUE``.
+
+    ``type`` is bool, int, float or str; None takes the default's type (anything, when the
+    default is None). The value reaches every hook as ``experiment.options[PLUGIN][NAME]``.
+    """
+
+    name: str
+    default: Any
+    help: str
+    type: type | None = None
+
+    def __post_init__(self) -> None:
+        if not _OPTION_NAME.match(str(self.name)):
+            raise PluginError(f"invalid option name {self.name!r}: use lower-case letters, digits, '-' or '_'")
+        if not isinstance(self.help, str) or not self.help.strip():
+            raise PluginError(f"option {self.name!r} has no help text: give a one-line description")
+        if self.type not in (None, bool, int, float, str):
+            raise PluginError(f"option {self.name!r}: type must be bool, int, float, str or None, got {self.type!r}")
+
+    def convert(self, value: Any, plugin: str) -> Any:
+        """``value`` as this option's type, or a one-line PluginError naming the option."""
+        wanted = self.type or scalar_type(inspect.Parameter.empty, self.default)
+        return _convert(value, wanted, f"plugin option {plugin}.{self.name}")
 
 
 SPEC_KINDS: dict[str, type[ComponentSpec]] = {
@@ -326,6 +354,16 @@ def canonical_reference(text: str) -> str:
     so that a policy's random stream does not depend on the order its parameters were typed."""
     name, params = parse_reference(text)
     return format_reference(name, dict(sorted(params.items())))
+
+
+def parse_plugin_option(text: str) -> tuple[str, str, Any]:
+    """``"example.csv=out/run.csv"`` -> ``("example", "csv", "out/run.csv")``; the value is read
+    like a component parameter's (numbers, true/false, quotes)."""
+    target, equals, value = text.partition("=")
+    plugin, dot, name = target.strip().rpartition(".")
+    if not (equals and dot and plugin and name):
+        raise PluginError(f"cannot read plugin option {text!r}: write PLUGIN.NAME=VALUE (tslp plugins -v lists them)")
+    return plugin, name.strip().lower(), _parse_value(value.strip())
 
 
 def parse_reference(text: str) -> tuple[str, dict[str, Any]]:

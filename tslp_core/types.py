@@ -224,7 +224,9 @@ class ExperimentInfo:
     drawn from the operating system (it never touches a number); name files and keep state per
     run after it, so that a rerun does not overwrite the first. ``command`` is the CLI command or
     API entry point ("bandit", "explore", "benchmark"), ``config`` the resolved options
-    (JSON-serialisable), ``plugins`` maps plugin name to "distribution version".
+    (JSON-serialisable), ``plugins`` maps plugin name to "distribution version". ``options`` holds
+    every plugin option by plugin and name (``options["rerun"]["..."]``), given or default: they
+    steer observers only, so they are not part of the configuration or its id.
     """
 
     experiment_id: str
@@ -234,3 +236,4 @@ class ExperimentInfo:
     plugins: dict[str, str]
     policies: tuple[str, ...]
     run_id: str = field(default_factory=lambda: uuid.uuid4().hex[:12])
+    options: dict[str, dict[str, Any]] = field(default_factory=dict)

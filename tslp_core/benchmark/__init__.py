@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -107,14 +107,17 @@ def run(
     record: bool = True,
     progress: bool = False,
     registry: Registry | None = None,
+    plugin_options: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> BenchmarkResults:
     """Run (or, with ``resume``, finish) a benchmark into the folder ``out`` and report on it.
 
     Every check that can fail (names, parameters, the folder, the backend) runs before any pose.
     ``sensor`` and ``world`` choose the regime: the depth camera's model and the physics of the truth.
     ``cache_dir`` holds the arm sets (default :func:`~.armcache.default_cache_dir`).
+    ``plugin_options`` reach the benchmark's event hooks as ``experiment.options``.
     """
     registry = registry or get_registry()
+    options = registry.resolve_options(plugin_options)
     workers = check_count("workers", workers)
     if backend not in BACKENDS:
         raise InputError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
@@ -144,7 +147,7 @@ def run(
     info = ExperimentInfo(
         experiment_id=config.digest(), command="benchmark", seed=config.seed,
         config={**config.to_dict(), "record": None if recording is None else str(recording)},
-        plugins=registry.versions(), policies=config.policies,
+        plugins=registry.versions(), policies=config.policies, options=options,
     )
     registry.notify("tslp_benchmark_started", experiment=info, n_poses=len(tasks), n_todo=len(todo))
     _work_through(outcomes, store, config, info, registry, total=len(tasks), done=len(complete), progress=progress)

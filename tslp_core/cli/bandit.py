@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from typing import Any
 
 import click
 
@@ -37,7 +38,8 @@ def format_report(report: BanditReport) -> str:
 @click.argument("arms", type=click.Path(dir_okay=False))
 @protocol_options
 def bandit(arms: str, policies: tuple[str, ...], runs: int, steps: int, eval_every: int,
-           eval_samples: int, seed: int, workers: int, as_json: bool) -> None:
+           eval_samples: int, seed: int, workers: int, as_json: bool,
+           plugin_options: dict[str, dict[str, Any]]) -> None:
     """Run the evaluation protocol on arm sets stored as arrays.
 
     ARMS is an .npz file with arrays q (prior) and p (truth) of shape (n_sets, K), values in
@@ -48,6 +50,6 @@ def bandit(arms: str, policies: tuple[str, ...], runs: int, steps: int, eval_eve
     protocol = EvaluationProtocol(steps=steps, eval_every=eval_every, eval_samples=eval_samples)
     report = run_experiment(
         arm_sets, policies, n_runs=runs, protocol=protocol, seed=seed, workers=workers,
-        command="bandit", config={"arms": str(arms)},
+        command="bandit", config={"arms": str(arms)}, plugin_options=plugin_options,
     )
     click.echo(json.dumps(report.summary(), indent=2) if as_json else format_report(report))

@@ -16,7 +16,7 @@ from tslp_core.errors import TslpError
 from tslp_core.experiment import PAPER_POLICIES
 from tslp_core.options import sensor_option, world_option
 from tslp_core.plugins import get_registry
-from tslp_core.specs import is_parameter, parse_reference, split_references
+from tslp_core.specs import is_parameter, parse_plugin_option, parse_reference, split_references
 
 registry = get_registry()
 
@@ -92,7 +92,8 @@ def cli() -> None:
     from a grasp-quality network).
 
     Third-party plugins are loaded from the 'tslp' entry-point group; set
-    TSLP_DISABLE_PLUGIN_AUTOLOAD=1 to load only tslp's own.
+    TSLP_DISABLE_PLUGIN_AUTOLOAD=1 to load only tslp's own, or TSLP_DISABLE_PLUGINS=NAME,NAME
+    to leave out the plugins of those names (see `tslp plugins`).
     """
     for plugin in registry.plugins:
         who = f"plugin {plugin.name!r} ({plugin.distribution} {plugin.version})"
@@ -131,6 +132,20 @@ def _joined(ctx: click.Context, param: click.Parameter, value: tuple[tuple[str, 
     return tuple(reference for references in value for reference in references)
 
 
+def _plugin_options(ctx: click.Context, param: click.Parameter, value: tuple[str, ...]) -> dict[str, dict[str, Any]]:
+    """``--plugin-option PLUGIN.NAME=VALUE`` repeats as ``{plugin: {name: value}}``, checked
+    against the options the plugins declare (a usage error before any work)."""
+    given: dict[str, dict[str, Any]] = {}
+    try:
+        for text in value:
+            plugin, name, setting = parse_plugin_option(text)
+            given.setdefault(plugin, {})[name] = setting
+        registry.resolve_options(given)
+    except TslpError as exc:
+        raise click.BadParameter(str(exc), ctx, param) from None
+    return given
+
+
 def protocol_options(func: Any) -> Any:
     """The options shared by every command that runs the evaluation protocol."""
     options = [
@@ -154,6 +169,9 @@ def protocol_options(func: Any) -> Any:
         click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True,
                      help="Processes to run the (arm set, policy) units in; results do not depend on it."),
         click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON."),
+        click.option("--plugin-option", "plugin_options", metavar="PLUGIN.NAME=VALUE", multiple=True,
+                     callback=_plugin_options,
+                     help="An option of a plugin's event hooks; may be repeated (tslp plugins -v lists them)."),
     ]
     for option in reversed(options):
         func = option(func)

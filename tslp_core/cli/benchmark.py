@@ -49,7 +49,8 @@ class PoseCount(click.ParamType):
 @click.option("--no-record", is_flag=True, help=f"Write no rerun recording ({RECORDING}).")
 def benchmark_command(objects: str, out: Path, poses: int | None, sensor: str, world: str, gripper: str, sampler: str, prior: str,
                       oracle: str, arms: int, arm_sets: int, policies: tuple[str, ...], runs: int, steps: int,
-                      eval_every: int, eval_samples: int, seed: int, workers: int, as_json: bool, resume: bool,
+                      eval_every: int, eval_samples: int, seed: int, workers: int, as_json: bool,
+                      plugin_options: dict[str, dict[str, Any]], resume: bool,
                       backend: str, ray_address: str | None, cache_dir: Path | None, no_cache: bool,
                       no_record: bool) -> None:
     """Run the paper's experiment on every stable pose of a selection of objects.
@@ -69,7 +70,7 @@ def benchmark_command(objects: str, out: Path, poses: int | None, sensor: str, w
         policies=policies, arms=arms, arm_sets=arm_sets, runs=runs, steps=steps, eval_every=eval_every,
         eval_samples=eval_samples, seed=seed, workers=workers, resume=resume, backend=backend,
         ray_address=ray_address, cache_dir=cache_dir, use_cache=not no_cache, record=not no_record,
-        progress=not as_json,
+        progress=not as_json, plugin_options=plugin_options,
     )
     if as_json:
         click.echo(json.dumps(results.report.to_dict(), indent=2, default=float))

@@ -6,6 +6,7 @@ import json
 import re
 import shlex
 from pathlib import Path
+from typing import Any
 
 import click
 
@@ -90,7 +91,7 @@ def _plus_minus(half: float) -> str:
 def explore_command(object_ref: str, pose: int, scale: float | None, sensor: str, world: str, gripper: str,
                     sampler: str, prior: str, oracle: str, arms: int, arm_sets: int, out: Path | None, no_record: bool, force: bool,
                     policies: tuple[str, ...], runs: int, steps: int, eval_every: int, eval_samples: int,
-                    seed: int, workers: int, as_json: bool) -> None:
+                    seed: int, workers: int, as_json: bool, plugin_options: dict[str, dict[str, Any]]) -> None:
     """Explore one object pose: sample grasps on its depth image, score them with the prior
     model and the hidden oracle, and let every policy learn by trying them.
 
@@ -102,6 +103,6 @@ def explore_command(object_ref: str, pose: int, scale: float | None, sensor: str
         object_ref, pose=pose, sensor=sensor, world=world, gripper=gripper, sampler=sampler, prior=prior, oracle=oracle, policies=policies,
         n_arms=arms, n_sets=arm_sets, n_runs=runs, seed=seed, record=record, workers=workers,
         protocol=EvaluationProtocol(steps=steps, eval_every=eval_every, eval_samples=eval_samples),
-        progress=not as_json, object_params=source_params(object_ref, scale),
+        progress=not as_json, object_params=source_params(object_ref, scale), plugin_options=plugin_options,
     )
     click.echo(json.dumps(result.summary(), indent=2) if as_json else format_explore(result))

@@ -6,17 +6,26 @@ import json
 
 import click
 
+from tslp_core import hookspecs
 from tslp_core.cli.base import cli, registry
-from tslp_core.plugins import DISABLE_AUTOLOAD_ENV
-from tslp_core.specs import ComponentSpec
+from tslp_core.plugins import DISABLE_AUTOLOAD_ENV, Registry
+from tslp_core.specs import ComponentSpec, OptionSpec
 
 
 @cli.command()
 @click.option("--json", "as_json", is_flag=True, help="Print JSON instead of a table.")
 @click.option("-v", "--verbose", is_flag=True,
               help="Show every component's parameters (name:key=value) and the traceback of broken plugins.")
-def plugins(as_json: bool, verbose: bool) -> None:
-    """List the plugins and the components they register."""
+@click.option("--hooks", "show_hooks", is_flag=True, help="Show which plugin implements which hook.")
+def plugins(as_json: bool, verbose: bool, show_hooks: bool) -> None:
+    """List the plugins, the components they register and the options they take.
+
+    Disable plugins by entry-point name with TSLP_DISABLE_PLUGINS=name,name; every third-party
+    plugin with TSLP_DISABLE_PLUGIN_AUTOLOAD=1.
+    """
+    if show_hooks:
+        _echo_hooks(registry, as_json)
+        return
     components = [
         {
             "kind": kind,
@@ -37,6 +46,7 @@ def plugins(as_json: bool, verbose: bool) -> None:
             "error": p.error,
             "hooks": list(p.hooks),
             "warnings": list(p.warnings),
+            "options": [_option_info(spec) for spec in registry.options.get(p.name, {}).values()],
         }
         for p in registry.plugins
     ]
@@ -55,14 +65,39 @@ def plugins(as_json: bool, verbose: bool) -> None:
             for parameter in component["parameters"]:
                 declared = f"{parameter['name']}: {parameter['type']} = {parameter['default']!r}"
                 click.echo(f"{'':<{widths[0] + 2}}  {declared}  {parameter['help']}".rstrip())
+    with_options = [p for p in plugin_rows if p["options"]]
+    if with_options:
+        click.echo("\nplugin options (--plugin-option PLUGIN.NAME=VALUE):")
+        for p in with_options:
+            for option in p["options"]:
+                declared = f"{p['name']}.{option['name']}: {option['type']} = {option['default']!r}"
+                click.echo(f"  {declared}  {option['help']}")
     for p in registry.plugins:
         if p.status == "loaded":
             continue
         click.echo(f"\n{p.status}: {p.name} ({p.distribution} {p.version}): {p.error}")
         if verbose and p.traceback:
             click.echo(p.traceback.rstrip())
-    if any(p.status == "disabled" for p in registry.plugins):
+    if any(DISABLE_AUTOLOAD_ENV in p.error for p in registry.plugins if p.status == "disabled"):
         click.echo(f"\n(third-party plugins are disabled because {DISABLE_AUTOLOAD_ENV} is set)")
+
+
+def _option_info(spec: OptionSpec) -> dict:
+    kind = spec.type or (type(spec.default) if spec.default is not None else None)
+    return {"name": spec.name, "type": kind.__name__ if kind else "any", "default": spec.default, "help": spec.help}
+
+
+def _echo_hooks(registry: Registry, as_json: bool) -> None:
+    """Every hook, in the order tslp calls them, with the plugins that implement it."""
+    pm = registry.plugin_manager
+    names = [name for name in vars(hookspecs) if name.startswith("tslp_") and getattr(pm.hook, name, None)]
+    table = {name: [impl.plugin_name for impl in getattr(pm.hook, name).get_hookimpls()] for name in names}
+    if as_json:
+        click.echo(json.dumps(table, indent=2))
+        return
+    width = max(map(len, table))
+    for name, implementers in table.items():
+        click.echo(f"{name:<{width}}  {', '.join(implementers) or '-'}")
 
 
 def _parameters(spec: ComponentSpec) -> list[dict] | str:
