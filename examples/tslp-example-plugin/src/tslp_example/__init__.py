@@ -24,7 +24,7 @@ def tslp_register_priors():
 
 @hookimpl
 def tslp_register_options():
-    return [OptionSpec("csv", None, "append one row per (arm set, policy) to this CSV file", type=str)]
+    return [OptionSpec("csv", None, "append one row per (arm set or pose, policy) to this CSV file", type=str)]
 
 
 @hookimpl
