@@ -32,7 +32,15 @@ import trimesh
 from tslp_core.errors import InputError
 from tslp_core.objects import ObjectModel
 from tslp_core.plugins import Registry, get_registry
-from tslp_core.protocols import Gripper, Policy, PriorModel, QualityOracle, Sampler, missing_members
+from tslp_core.protocols import (
+    Gripper,
+    ParallelJawGripper,
+    Policy,
+    PriorModel,
+    QualityOracle,
+    Sampler,
+    missing_members,
+)
 from tslp_core.specs import parse_reference
 from tslp_core.types import BanditProblem, Grasps, Observation, ParallelJawGrasps, PlacedObject, SuctionGrasps
 
@@ -94,6 +102,18 @@ def _factory(kind: str, component: str | Callable[..., Any], registry: Registry 
     name, params = parse_reference(component)
     spec = (registry or get_registry()).get(kind, name)
     return lambda *args: spec.build(*args, **params)
+
+
+def _has_members(make: Callable[[], Any], protocol: type) -> Callable[[], None]:
+    """The check named ``protocol``: the built component has every member of ``protocol``."""
+
+    def protocol_check() -> None:
+        missing = missing_members(make(), protocol)
+        if missing:
+            _fail(f"it has no {', '.join(missing)} (tslp_core.protocols.{protocol.__name__})")
+
+    protocol_check.__name__ = "protocol"
+    return protocol_check
 
 
 def _gripper(gripper: str | Gripper, registry: Registry | None) -> Gripper:
@@ -169,10 +189,7 @@ def policy_checks(
                           and getattr((registry or get_registry()).get("policy", parse_reference(policy)[0]), "uses_truth", False))
     problem = _problem(uses_truth)
 
-    def protocol() -> None:
-        missing = missing_members(make(), Policy)
-        if missing:
-            _fail(f"it has no {', '.join(missing)} (tslp_core.protocols.Policy)")
+    protocol = _has_members(make, Policy)
 
     def shapes_and_ranges() -> None:
         fresh = make()
@@ -281,8 +298,6 @@ def gripper_checks(gripper: str | Callable[[], Gripper], *, registry: Registry |
     make = _factory("gripper", gripper, registry)
 
     def protocol() -> None:
-        from tslp_core.protocols import ParallelJawGripper  # noqa: PLC0415
-
         hand = make()
         missing = missing_members(hand, Gripper)
         if missing:
@@ -307,10 +322,7 @@ def sampler_checks(
     hand = _gripper(gripper, registry)
     make = lambda: _factory("sampler", sampler, registry)(hand)  # noqa: E731
 
-    def protocol() -> None:
-        missing = missing_members(make(), Sampler)
-        if missing:
-            _fail(f"it has no {', '.join(missing)} (tslp_core.protocols.Sampler)")
+    protocol = _has_members(make, Sampler)
 
     def grasps_of_the_gripper_on_the_object() -> None:
         for sensor in ("ideal", "phoxi-s"):
@@ -378,10 +390,7 @@ def prior_checks(
         placed, observation = conformance_scene()
         return observation, reference_grasps(kind, placed, opening)
 
-    def protocol() -> None:
-        missing = missing_members(model(), PriorModel)
-        if missing:
-            _fail(f"it has no {', '.join(missing)} (tslp_core.protocols.PriorModel)")
+    protocol = _has_members(model, PriorModel)
 
     def probabilities_per_grasp() -> None:
         observation, grasps = scene()
@@ -416,10 +425,7 @@ def oracle_checks(
         placed, _ = conformance_scene()
         return placed, reference_grasps(hand.kind, placed, hand.max_opening)
 
-    def protocol() -> None:
-        missing = missing_members(make(), QualityOracle)
-        if missing:
-            _fail(f"it has no {', '.join(missing)} (tslp_core.protocols.QualityOracle)")
+    protocol = _has_members(make, QualityOracle)
 
     def probabilities_per_grasp() -> None:
         placed, grasps = scene()
