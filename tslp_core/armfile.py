@@ -1,7 +1,9 @@
 """Arm files: K-armed problems given as arrays, for ``tslp bandit``.
 
 An arm file is a ``.npz`` holding ``q`` (prior) and ``p`` (truth), both of shape (n_sets, K) with
-values in [0, 1]; a 1-D pair is read as one arm set.
+values in [0, 1]; a 1-D pair is read as one arm set. It may also hold ``features``, (n_sets, K, F)
+floats describing each arm's grasp (:mod:`tslp_core.features`), for policies that share what
+they learn between similar arms.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from tslp_core.errors import InputError
+from tslp_core.features import check_features
 from tslp_core.types import ArmSet
 
 
@@ -75,13 +78,33 @@ def load_arm_file(path: str | Path) -> list[ArmSet]:
             raise InputError(f"{path}: expected an .npz archive with arrays 'q' and 'p', got a single array")
         with data:
             q, p = _array(data, "q", path), _array(data, "p", path)
+            features = _features(data, path, q.shape)
     except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
         if isinstance(exc, InputError):
             raise
         raise InputError(f"{path}: not a readable .npz arm file ({type(exc).__name__}: {exc})") from exc
     if q.shape != p.shape:
         raise InputError(f"{path}: q has shape {q.shape} but p has shape {p.shape}; they must match")
-    return [ArmSet(index=i, prior=q[i], truth=p[i]) for i in range(len(q))]
+    return [ArmSet(index=i, prior=q[i], truth=p[i], features=None if features is None else features[i])
+            for i in range(len(q))]
+
+
+def _features(data: np.lib.npyio.NpzFile, path: Path, shape: tuple[int, int]) -> np.ndarray | None:
+    """The optional ``features`` array, checked against the arms' (n_sets, K)."""
+    if "features" not in data.files:
+        return None
+    declared = _declared_shape(data, "features", path)
+    if int(np.prod(declared, dtype=float)) > MAX_VALUES:
+        raise InputError(f"{path}: array 'features' declares shape {declared}, more than {MAX_VALUES:.0e} values")
+    try:
+        array = data["features"]
+    except ValueError as exc:
+        raise InputError(f"{path}: array 'features' holds Python objects; save plain float arrays") from exc
+    if not np.issubdtype(array.dtype, np.number) or np.issubdtype(array.dtype, np.complexfloating):
+        raise InputError(f"{path}: array 'features' has dtype {array.dtype}; save real numbers")
+    if array.ndim == 2 and shape[0] == 1:
+        array = array[None]
+    return check_features(array, shape, str(path))
 
 
 def save_arm_file(path: str | Path, prior: np.ndarray, truth: np.ndarray) -> None:

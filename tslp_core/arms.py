@@ -16,6 +16,7 @@ import numpy as np
 
 from tslp_core.components import resolve
 from tslp_core.errors import PluginError
+from tslp_core.features import grasp_features
 from tslp_core.plugins import Registry, get_registry
 from tslp_core.progress import progress_bar
 from tslp_core.protocols import Gripper, PriorModel, QualityOracle, Sampler
@@ -131,7 +132,8 @@ def arm_sets_from(
 ) -> list[ArmSet]:
     """Sampled sets and their priors as the :class:`ArmSet` records experiments run on."""
     return [
-        ArmSet(s.index, q, s.truth, grasps=s.grasps, observation=observation, placed=placed)
+        ArmSet(s.index, q, s.truth, grasps=s.grasps, observation=observation, placed=placed,
+               features=grasp_features(s.grasps))
         for s, q in zip(sets, priors)
     ]
 

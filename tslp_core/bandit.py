@@ -31,6 +31,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from tslp_core.errors import InputError, PluginError, check_count
+from tslp_core.features import check_features
 from tslp_core.protocols import Policy
 from tslp_core.seeding import Seed, Stream, generator, name_key
 from tslp_core.specs import canonical_reference
@@ -192,12 +193,14 @@ class RolloutUnit:
     """One unit of work: all runs of one policy (a reference like ``"tslp-5"`` or ``"ts:S=20"``)
     on a batch of arm sets with priors ``q`` and truths ``p`` of shape (n_sets, K) (or (K,) for
     one set). ``set_indices`` name the sets, which key their reward streams (default 0, 1, ...).
+    ``features`` (n_sets, K, F) are the arms' grasp features, where known.
     """
 
     policy: str
     prior: FloatArray
     truth: FloatArray
     set_indices: tuple[int, ...] = ()
+    features: FloatArray | None = None
 
     def __post_init__(self) -> None:
         prior, truth = np.atleast_2d(self.prior), np.atleast_2d(self.truth)
@@ -209,6 +212,7 @@ class RolloutUnit:
         object.__setattr__(self, "prior", prior)
         object.__setattr__(self, "truth", truth)
         object.__setattr__(self, "set_indices", indices)
+        object.__setattr__(self, "features", check_features(self.features, prior.shape, "rollout unit"))
 
     @property
     def n_sets(self) -> int:
@@ -232,7 +236,8 @@ def run_unit(
     uniforms = np.concatenate(
         [generator(seed, index, Stream.REWARDS).random((protocol.steps, n_runs)) for index in unit.set_indices], axis=1
     )
-    problem = BanditProblem(prior=prior, truth=truth if spec.uses_truth else None)
+    features = None if unit.features is None else np.repeat(unit.features, n_runs, axis=0)
+    problem = BanditProblem(prior=prior, truth=truth if spec.uses_truth else None, features=features)
     return rollout(
         policy,
         problem,

@@ -23,7 +23,7 @@ from tslp_core.metrics import ScoreStats, prior_mismatch, score_stats
 from tslp_core.plugins import Registry, get_registry
 from tslp_core.progress import progress_bar
 from tslp_core.seeding import check_seed
-from tslp_core.types import ArmSet, ExperimentInfo
+from tslp_core.types import ArmSet, ExperimentInfo, FloatArray
 
 PAPER_POLICIES = ("greedy", "ts-uniform", "tslp-5", "tslp-10", "tslp-50", "tslp-100", "oracle")
 """The policies of the paper's Table I, in its order: the default of every command."""
@@ -142,6 +142,16 @@ def check_experiment_memory(shape: tuple[int, int], n_runs: int, protocol: Evalu
     )
 
 
+def stacked_features(arm_sets: Sequence[ArmSet]) -> FloatArray | None:
+    """The arm sets' features as one (n_sets, K, F) array, or None unless every set has them."""
+    if any(s.features is None for s in arm_sets):
+        return None
+    shapes = {np.shape(s.features) for s in arm_sets}
+    if len(shapes) != 1:
+        raise InputError(f"arm sets carry features of different shapes {sorted(shapes)}; give every set (K, F)")
+    return np.stack([s.features for s in arm_sets])
+
+
 def run_experiment(
     arm_sets: Sequence[ArmSet],
     policies: Sequence[str],
@@ -195,7 +205,8 @@ def run_experiment(
     truth = np.stack([s.truth for s in arm_sets])
     check_experiment_memory(prior.shape, n_runs, protocol, len(policies), workers=workers, history=keep_history)
     indices = tuple(s.index for s in arm_sets)
-    units = [RolloutUnit(name, prior, truth, indices) for name in policies]
+    features = stacked_features(arm_sets)
+    units = [RolloutUnit(name, prior, truth, indices, features) for name in policies]
     with progress_bar(len(units), "policies", enabled=progress) as bar:
         flat = run_units(
             units, n_runs, protocol, seed, workers=workers, keep_history=keep_history, on_done=lambda _: bar.update()

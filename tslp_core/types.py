@@ -188,11 +188,14 @@ class BanditProblem:
     policies that declare ``uses_truth``, the hidden success probabilities ``p`` (R, K).
 
     Each run has its own row, since the engine batches the runs of many arm sets into one array;
-    runs on the same arm set have equal rows.
+    runs on the same arm set have equal rows. ``features`` (R, K, F) describe each arm's grasp
+    (:mod:`tslp_core.features`: centre, axis, opening of a parallel-jaw grasp) where the arms
+    came with grasps, else None; a policy that needs them says so when they are missing.
     """
 
     prior: FloatArray
     truth: FloatArray | None = None
+    features: FloatArray | None = None
 
     @property
     def n_arms(self) -> int:
@@ -204,7 +207,9 @@ class ArmSet:
     """One sampled set of K arms with their prior ``q`` and truth ``p`` (both shape (K,)).
 
     ``grasps``, ``observation`` and ``placed`` are present when the arms come from a simulated
-    scene, and None when they were given as arrays (``tslp bandit``).
+    scene, and None when they were given as arrays (``tslp bandit``). ``features`` (K, F) are the
+    arms' grasp features (:func:`tslp_core.features.grasp_features`), or those of an arm file,
+    or None.
     """
 
     index: int
@@ -213,6 +218,7 @@ class ArmSet:
     grasps: Grasps | None = None
     observation: Observation | None = None
     placed: PlacedObject | None = None
+    features: FloatArray | None = None
 
 
 @dataclass(frozen=True)

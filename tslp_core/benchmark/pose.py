@@ -21,6 +21,7 @@ from tslp_core.arms import SampledArms, process_world, sample_arms, score_prior
 from tslp_core.bandit import RolloutUnit, run_unit
 from tslp_core.benchmark.armcache import ArmCache, entry_key
 from tslp_core.benchmark.config import BenchmarkConfig
+from tslp_core.features import grasp_features
 from tslp_core.errors import InputError, PluginError
 from tslp_core.metrics import prior_mismatch
 from tslp_core.scene import Camera, place_object, render_depth
@@ -101,7 +102,8 @@ def run_pose(task: PoseTask, config: BenchmarkConfig, cache_dir: str | None) -> 
             return _skipped(task, f"no arm of its {config.arm_sets} x {config.arms} has p > 0", start)
         prior = np.stack(priors)
         stage = "policies"
-        policies = {name: _policy_runs(name, prior, truth, config, task) for name in config.policies}
+        features = np.stack([grasp_features(s.grasps) for s in sets])
+        policies = {name: _policy_runs(name, prior, truth, features, config, task) for name in config.policies}
     except InputError as exc:
         if stage == world.label("sampler"):  # the sampler found fewer than K grasps
             return _skipped(task, f"{stage}: {exc}", start)
@@ -175,8 +177,10 @@ def _cached_prior(cache, arms_key, observation, sets, world, config) -> list[np.
     return priors
 
 
-def _policy_runs(name: str, prior: np.ndarray, truth: np.ndarray, config: BenchmarkConfig, task: PoseTask) -> PolicyRuns:
-    result = run_unit(RolloutUnit(name, prior, truth), config.runs, config.protocol, pose_seed(config.seed, task))
+def _policy_runs(name: str, prior: np.ndarray, truth: np.ndarray, features: np.ndarray, config: BenchmarkConfig,
+                 task: PoseTask) -> PolicyRuns:
+    result = run_unit(RolloutUnit(name, prior, truth, features=features), config.runs, config.protocol,
+                      pose_seed(config.seed, task))
     rows = np.arange(len(result.scores))
     settled = truth[rows // config.runs, result.posterior_means.argmax(axis=1)]  # rows are set-major
     return PolicyRuns(result.scores, result.curves.astype(np.float32), settled)
