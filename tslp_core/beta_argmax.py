@@ -357,3 +357,8 @@ class StepSchedule:
     def mark_pulled(self, arms: IntArray) -> None:
         """The posterior of ``arms`` (one per run) has changed: draw them afresh from now on."""
         self._dirty[self._runs, arms] = True
+
+    def mark_changed(self, changed: np.ndarray) -> None:
+        """The posteriors where ``changed`` (R, K) is True have moved (a policy that shares a
+        reward between arms): draw those afresh from now on."""
+        self._dirty |= changed

@@ -126,11 +126,18 @@ def _gripper(gripper: str | Gripper, registry: Registry | None) -> Gripper:
 
 
 def _problem(uses_truth: bool, seed: int = 0) -> BanditProblem:
-    """R runs on K arms, every run with its own prior row (as when the engine batches arm sets)."""
+    """R runs on K arms, every run with its own prior row (as when the engine batches arm sets),
+    with parallel-jaw grasp features: centres a few millimetres apart, axes in the table plane."""
     rng = np.random.default_rng(seed)
     prior = rng.uniform(0.05, 0.95, (N_RUNS, N_ARMS))
     truth = rng.uniform(0.0, 1.0, (N_RUNS, N_ARMS))
-    return BanditProblem(prior=prior, truth=truth if uses_truth else None)
+    angle = rng.uniform(0.0, np.pi, (N_RUNS, N_ARMS))
+    features = np.concatenate([
+        rng.normal(0.0, 0.005, (N_RUNS, N_ARMS, 3)),
+        np.stack([np.cos(angle), np.sin(angle), np.zeros_like(angle)], axis=2),
+        np.full((N_RUNS, N_ARMS, 1), 0.05),
+    ], axis=2)
+    return BanditProblem(prior=prior, truth=truth if uses_truth else None, features=features)
 
 
 def _truth(seed: int = 0) -> np.ndarray:
