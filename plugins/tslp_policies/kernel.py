@@ -52,7 +52,7 @@ class KernelThompsonSampling(ThompsonSampling):
     :param share: weight of a reward for an arm at distance 0 and angle 0, in [0, 1]
     """
 
-    def __init__(self, S: float = 5.0, width: float = 0.004, angle_width: float = 0.2, share: float = 0.5) -> None:
+    def __init__(self, S: float = 5.0, width: float = 0.002, angle_width: float = 0.2, share: float = 0.5) -> None:
         if not (np.isfinite(width) and width >= 0 and np.isfinite(angle_width) and angle_width > 0):
             raise InputError(f"tslp-kernel: width must be >= 0 and angle_width > 0, got {width} and {angle_width}")
         if not 0.0 <= share <= 1.0:
