@@ -439,3 +439,19 @@ def test_explore_says_so_when_no_plugin_writes_the_recording(tmp_path):
                     "--out", str(out), env={"TSLP_DISABLE_PLUGINS": "rerun"})
     assert done.returncode == 0, done.stderr
     assert "no plugin wrote the recording" in done.stderr and "recording:" not in done.stdout and not out.exists()
+
+
+def test_a_plugin_whose_options_are_malformed_is_broken_and_the_rest_work():
+    from tslp_core.specs import OptionSpec
+
+    good = types.SimpleNamespace(tslp_register_options=hookimpl(lambda: [OptionSpec("out", "x.csv", "where")]))
+    twice = types.SimpleNamespace(tslp_register_options=hookimpl(
+        lambda: [OptionSpec("out", None, "one"), OptionSpec("out", None, "two")]))
+    wrong = plugin_with(PolicySpec("mine-too", "tslp_policies.index:Greedy", "a policy"))
+    wrong.tslp_register_options = hookimpl(lambda: ["out=1"])
+    registry = build_registry([], extra_plugins=[("good", good), ("twice", twice), ("wrong", wrong)])
+    info = {p.name: p for p in registry.plugins}
+    assert info["good"].status == "loaded" and registry.resolve_options() == {"good": {"out": "x.csv"}}
+    assert info["twice"].status == "broken" and "option 'out' is declared twice" in info["twice"].error
+    assert info["wrong"].status == "broken" and "returned str, expected OptionSpec" in info["wrong"].error
+    assert "mine-too" not in registry.names("policy")

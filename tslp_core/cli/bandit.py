@@ -43,7 +43,8 @@ def bandit(arms: str, policies: tuple[str, ...], runs: int, steps: int, eval_eve
     """Run the evaluation protocol on arm sets stored as arrays.
 
     ARMS is an .npz file with arrays q (prior) and p (truth) of shape (n_sets, K), values in
-    [0, 1]. Prints the paper's Table I: per policy the score out of 100 (mean, std, 95 % CI
+    [0, 1], and optionally features (n_sets, K, F), the arms' grasp features (centre, axis,
+    opening) that tslp-kernel needs. Prints the paper's Table I: per policy the score out of 100 (mean, std, 95 % CI
     over n_sets x runs rollouts) and the prior mismatch M.
     """
     arm_sets = load_arm_file(arms)
