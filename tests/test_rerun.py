@@ -31,14 +31,16 @@ from tslp_core.types import (
 import tslp_rerun
 
 import rerun as rr
+import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
 
-from tslp_rerun import paths
+from tslp_rerun import blueprint, paths
 from tslp_core.cli import cli
 from tslp_rerun.cli import inspect
 from tslp_rerun.colors import quality_colors
+from tslp_rerun.framing import image_frame, world_eye
 from tslp_rerun.reader import read_recording
-from tslp_rerun.recorder import table_corners
+from tslp_rerun.recorder import mean_pulls, table_corners
 from tslp_rerun.whiskers import image_strips, world_strips
 
 POLICIES = ["greedy", "ts-uniform", "tslp-5", "tslp-10", "tslp-50", "tslp-100", "oracle"]
@@ -159,8 +161,9 @@ def test_every_whisker_entity_has_one_strip_per_arm(recorded):
     _, summary, _ = recorded
     image_set = {"world/arms/prior", "world/arms/truth", "world/camera/depth/arms_prior", "world/camera/depth/arms_truth"}
     image_set |= {f"world/camera/depth/posterior/{p}" for p in POLICIES}
+    marks = {"world/camera/depth/best": 2} | {f"world/camera/depth/posterior_best/{p}": 1 for p in POLICIES}
     for info in summary.arm_sets[:2]:
-        assert info.whiskers == {name: 12 for name in image_set}
+        assert info.whiskers == {name: 12 for name in image_set} | marks  # marks: best p and q, final best
     world_set = {"world/arms/prior", "world/arms/truth"} | {f"world/arms/posterior/{p}" for p in POLICIES}
     assert summary.arm_sets[2].whiskers == {name: 12 for name in world_set}
 
@@ -400,16 +403,17 @@ def test_quality_colours_run_red_to_green():
     np.testing.assert_array_equal(colours, [[215, 48, 39], [255, 255, 191], [26, 152, 80], [26, 152, 80], [128, 128, 128]])
 
 
-def test_table_is_the_camera_footprint_on_the_plane():
-    observation = box_observation(camera_pose(0.0))
+def test_table_is_a_patch_around_the_object_on_the_plane():
     placed = box_arm_set(0, 2, 0).placed
-    corners = table_corners(placed, observation)
-    intr = observation.intrinsics
+    corners = table_corners(placed)
     assert corners[:, 2] == pytest.approx(np.zeros(4))
-    assert corners[:, 0].max() == pytest.approx((intr.width - intr.cx) / intr.fx * CAMERA_HEIGHT)
-    assert corners[:, 1].max() == pytest.approx(intr.cy / intr.fy * CAMERA_HEIGHT)  # image row 0 is world +y
-    no_camera = table_corners(placed, None)
-    assert no_camera[:, 0].max() == pytest.approx(3 * 0.06 / 2)
+    assert corners[:, 0].max() == pytest.approx(2 * 0.06 / 2) and corners[:, 1].min() == pytest.approx(-2 * 0.06 / 2)
+
+
+def test_mean_pulls_counts_the_pulls_before_each_evaluation():
+    pulls = np.array([[0, 0, 1, 2], [1, 1, 1, 1]])
+    counts = mean_pulls(pulls, np.array([0, 2, 4]), 3)
+    np.testing.assert_allclose(counts, [[0, 0, 0], [1, 1, 0], [1, 2.5, 0.5]])
 
 
 def test_a_rerun_of_the_same_configuration_is_a_new_recording_with_the_same_experiment_id(tmp_path, registry):
@@ -424,3 +428,76 @@ def test_a_rerun_of_the_same_configuration_is_a_new_recording_with_the_same_expe
     first, second = summaries
     assert first.experiment_id == second.experiment_id
     assert first.run_id != second.run_id and first.recording_id != second.recording_id
+
+
+def test_the_image_frame_holds_the_object_and_its_whiskers_and_its_depths():
+    arm_set = box_arm_set(0, 12, 1, noise=0.001)
+    observation = arm_set.observation
+    strips = image_strips(arm_set.grasps)
+    frame = image_frame(observation, strips)
+    rows, cols = np.nonzero(observation.depth < CAMERA_HEIGHT - 0.01)  # the box's top
+    assert frame.u_range[0] <= cols.min() and cols.max() <= frame.u_range[1]
+    assert frame.v_range[0] <= rows.min() and rows.max() <= frame.v_range[1]
+    points = strips.reshape(-1, 2)
+    assert frame.u_range[0] <= points[:, 0].min() and points[:, 0].max() <= frame.u_range[1]
+    width = frame.u_range[1] - frame.u_range[0]
+    assert width < observation.intrinsics.width / 2  # framed on the object, not the whole table
+    box_top = observation.depth[rows, cols]
+    assert frame.depth_range[0] <= box_top.min() and frame.depth_range[1] >= CAMERA_HEIGHT
+    assert frame.depth_range[1] - frame.depth_range[0] < 0.1  # the colours span the scene, not 0 to 0.8 m
+
+
+def test_the_blueprint_frames_every_image_view_and_points_the_3d_eye_at_the_object(recorded):
+    arm_set = box_arm_set(0, 12, 1)
+    frame = image_frame(arm_set.observation, image_strips(arm_set.grasps))
+    eye = world_eye(arm_set.placed)
+    layout = blueprint.ArmSetLayout(0, world=True, image_arms=True, world_arms=True, frame=frame, eye=eye)
+    tab = blueprint.arm_set_tab(layout, POLICIES)
+    views = list(_views(tab))
+    images = [v for v in views if isinstance(v, rrb.Spatial2DView)]
+    assert [v.name for v in images] == ["q", "p", *POLICIES]
+    for view in images:
+        bounds = view.properties["VisualBounds2D"].range.as_arrow_array().to_pylist()[0]
+        assert bounds == {"x_range": list(frame.u_range), "y_range": list(frame.v_range)}
+    scene = next(v for v in views if isinstance(v, rrb.Spatial3DView))
+    look = scene.properties["EyeControls3D"].look_target.as_arrow_array().to_pylist()[0]
+    np.testing.assert_allclose(look, arm_set.placed.mesh.bounds.mean(axis=0), atol=1e-6)
+    assert f"- {paths.depth(0)}/**" in [str(c) for c in scene.contents]  # no back-projected cloud
+    assert {v.name for v in views if isinstance(v, rrb.BarChartView)} == {"q", "p", *POLICIES}
+    assert tab.name == "set 0"
+
+
+def test_the_recorded_depth_colours_span_the_objects_depths(recorded):
+    report, _, path = recorded
+    reader = RrdReader(path)
+    depth_range = None
+    for chunk in reader.stream(store=reader.recordings()[0]).to_chunks():
+        batch = chunk.to_record_batch()
+        if chunk.entity_path == "/" + paths.depth(0) and "DepthImage:depth_range" in batch.schema.names:
+            depth_range = batch.column("DepthImage:depth_range")[0].as_py()[0]
+    observation = report.arm_sets[0].observation
+    near = observation.depth[observation.depth > 0].min()
+    assert depth_range[0] <= near < CAMERA_HEIGHT <= depth_range[1] < 0.9
+
+
+def _views(container):
+    for item in container.contents:
+        if isinstance(item, rrb.View):
+            yield item
+        else:
+            yield from _views(item)
+
+
+def test_the_recording_keeps_each_tabs_layout_so_the_blueprint_can_be_rebuilt(recorded):
+    report, summary, _ = recorded
+    arm_set = report.arm_sets[0]
+    layout = summary.arm_sets[0].layout
+    assert layout == blueprint.ArmSetLayout(
+        0, True, True, True, frame=image_frame(arm_set.observation, image_strips(arm_set.grasps)),
+        eye=world_eye(arm_set.placed),
+    )
+    assert summary.arm_sets[2].layout.frame is None and summary.arm_sets[2].layout.image_arms is False
+    rebuilt = blueprint.build(summary.policies, [a.layout for a in summary.arm_sets], active_tab="set 1")
+    assert rebuilt.root_container.active_tab == 2  # overview, set 0, set 1
+    with pytest.raises(InputError, match="the recording has no tab 'set 9'; its tabs: overview, set 0, set 1, set 2"):
+        blueprint.build(summary.policies, [a.layout for a in summary.arm_sets], active_tab="set 9")

@@ -28,9 +28,10 @@ HISTOGRAM_BIN = 0.025
 
 
 def record_benchmark(experiment: ExperimentInfo, report: BenchmarkReport, path: Path) -> None:
-    """Write the whole recording at once, from the finished report."""
+    """Write the whole recording at once, from the finished report; the blueprint goes last,
+    once the ``step`` timeline it names exists (as in an experiment's recording)."""
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=experiment.run_id)
-    rec.save(path, default_blueprint=_blueprint(report))
+    rec.save(path)
     send_properties(rec, experiment)
     rec.log(paths.SUMMARY, rr.TextDocument(report.markdown(), media_type=rr.MediaType.MARKDOWN), static=True)
     for position, (policy, curve) in enumerate(report.curves.items()):
@@ -51,6 +52,7 @@ def record_benchmark(experiment: ExperimentInfo, report: BenchmarkReport, path: 
             abscissa=np.array([(b.low + b.high) / 2 for b in report.by_mismatch]),
             widths=np.array([(b.high - b.low) * 0.9 for b in report.by_mismatch], np.float32)), static=True)
     rec.log(paths.POSE_TABLE, rr.TextDocument(_pose_table(report, poses), media_type=rr.MediaType.MARKDOWN), static=True)
+    rec.send_blueprint(_blueprint(report), make_active=True, make_default=True)
     rec.flush()
     rec.disconnect()
 
@@ -81,14 +83,14 @@ def _blueprint(report: BenchmarkReport) -> rrb.Blueprint:
     )
     mismatch = rrb.Horizontal(
         rrb.BarChartView(origin=paths.MISMATCH_HISTOGRAM, name=f"poses against prior mismatch M, bins of {HISTOGRAM_BIN} (Fig. 3a)"),
-        rrb.Tabs(*(rrb.BarChartView(origin=paths.bin_score(p), name=f"{p}: mean score against M") for p in report.policies),
+        rrb.Tabs(*(rrb.BarChartView(origin=paths.bin_score(p), name=p) for p in report.policies),
                  name=f"mean score per M bin: {bins}"),
         name="prior mismatch",
     )
     per_pose = rrb.Horizontal(
         rrb.Tabs(
             rrb.BarChartView(origin=paths.POSE_MISMATCH, name="M per pose (poses ordered by M)"),
-            *(rrb.BarChartView(origin=paths.pose_score(p), name=f"{p}: score per pose (ordered by M)") for p in report.policies),
+            *(rrb.BarChartView(origin=paths.pose_score(p), name=p) for p in report.policies),  # short tab names
         ),
         rrb.TextDocumentView(origin=paths.POSE_TABLE, name="poses"),
         name="poses",

@@ -65,6 +65,21 @@ def arms_2d(index: int, coloured_by: str) -> str:
     return f"{depth(index)}/arms_{coloured_by}"
 
 
+def best_arms_2d(index: int) -> str:
+    """Marks over the depth image on the best arm by p and the one of highest q."""
+    return f"{depth(index)}/best"
+
+
+def posterior_best_2d(index: int, policy: str) -> str:
+    """A mark over the depth image on the arm a policy finally believes best."""
+    return f"{depth(index)}/posterior_best/{_safe(policy)}"
+
+
+def legend(index: int) -> str:
+    """What the whiskers' colours and marks mean, as text beside the image."""
+    return f"{arm_set(index)}/legend"
+
+
 def posterior_arms_3d(index: int, policy: str) -> str:
     return f"{world(index)}/arms/posterior/{_safe(policy)}"
 

@@ -21,6 +21,7 @@ import pyarrow as pa
 
 from tslp_core.errors import InputError
 from tslp_rerun import paths
+from tslp_rerun.blueprint import ArmSetLayout, layout_from_values
 from tslp_rerun.recorder import APPLICATION_ID
 
 _PROPERTIES = "__properties"
@@ -72,6 +73,7 @@ class ArmSetInfo:
     posterior_evaluations: dict[str, int] = field(default_factory=dict)
     posterior_whisker_steps: dict[str, int] = field(default_factory=dict)
     scores: dict[str, dict[str, float]] = field(default_factory=dict)
+    layout: ArmSetLayout | None = None  # how the blueprint framed its tab
 
 
 @dataclass(frozen=True)
@@ -325,7 +327,16 @@ def _arm_set(data: _Entities, i: int, policies: tuple[str, ...]) -> ArmSetInfo:
         posterior_evaluations=posterior,
         posterior_whisker_steps=colour_steps,
         scores=scores,
+        layout=_layout(data, i),
     )
+
+
+def _layout(data: _Entities, i: int) -> ArmSetLayout | None:
+    flags = data.value(paths.arm_set(i), "layout_flags")
+    if flags is None:
+        return None
+    frame, eye = data.value(paths.arm_set(i), "layout_frame"), data.value(paths.arm_set(i), "layout_eye")
+    return layout_from_values(i, flags, frame, eye)
 
 
 def _first(values: dict[str, Any], key: str, default: Any) -> Any:
