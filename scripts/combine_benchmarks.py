@@ -27,7 +27,8 @@ from tslp_core.metrics import score_stats
 FIXED_STRENGTHS = {"ts-uniform": 0, "tslp-5": 5, "tslp-10": 10, "tslp-50": 50, "tslp-100": 100}
 
 
-def combined(folders: list[str]) -> BenchmarkReport:
+def combined(folders: list[str], only: list[str] | None = None) -> BenchmarkReport:
+    """The report over every policy of ``folders`` (or those of ``only``, in that order)."""
     stores = [ResultStore(folder) for folder in folders]
     configs = [s.manifest()["config"] for s in stores]
     first = {k: v for k, v in configs[0].items() if k not in ("policies", "versions")}
@@ -48,6 +49,12 @@ def combined(folders: list[str]) -> BenchmarkReport:
                 continue
             policies.append(policy)
             parts.append(mine)
+    if only:
+        missing = [p for p in only if p not in policies]
+        if missing:
+            raise SystemExit(f"no folder ran {', '.join(missing)}; they ran {', '.join(policies)}")
+        parts = [parts[policies.index(p)] for p in only]
+        policies = list(only)
     config = BenchmarkConfig.from_dict({**configs[0], "policies": policies})
     poses = stores[0].read("poses")
     return build_report(config, pa.concat_tables(parts), poses, len(poses), stores[0].read("arms"))
@@ -79,8 +86,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("folders", nargs="+")
     parser.add_argument("--out", required=True, type=Path)
+    parser.add_argument("--policies", help="comma-separated policies to report, in this order (default: all)")
     args = parser.parse_args()
-    report = combined(args.folders)
+    report = combined(args.folders, args.policies.split(",") if args.policies else None)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "table1.md").write_text(report.markdown())
     write_figures(report, args.out)
