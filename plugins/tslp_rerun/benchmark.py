@@ -96,4 +96,4 @@ def _blueprint(report: BenchmarkReport) -> rrb.Blueprint:
         name="poses",
     )
     return rrb.Blueprint(rrb.Tabs(overview, mismatch, per_pose, name="tslp benchmark"),
-                         rrb.TimePanel(timeline=paths.STEP_TIMELINE), collapse_panels=False)
+                         rrb.TimePanel(), collapse_panels=False)  # naming the step timeline warns while loading

@@ -143,6 +143,6 @@ def build(policies: Sequence[str], arm_sets: Sequence[ArmSetLayout] = (), active
         raise InputError(f"the recording has no tab {active_tab!r}; its tabs: {', '.join(names)}")
     return rrb.Blueprint(
         rrb.Tabs(*tabs, name="tslp", active_tab=None if active_tab is None else names.index(active_tab)),  # rerun matches views by name, containers by position
-        rrb.TimePanel(timeline=paths.STEP_TIMELINE),
+        rrb.TimePanel(),  # the viewer picks the step timeline itself: naming it warns "not found" while loading
         collapse_panels=False,
     )

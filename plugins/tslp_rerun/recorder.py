@@ -3,9 +3,10 @@
 The stream writes to the file from the first event on (rerun flushes every 200 ms or 1 MiB),
 so an experiment that dies half-way still leaves a file that :func:`tslp_rerun.reader.read_recording`
 reads; the footer (chunk manifest) is written when the experiment finishes. The blueprint is
-sent once, with the first policy result: by then every arm set is known (each gets its tab) and
-the ``step`` timeline exists (a blueprint naming a timeline the viewer has not seen yet makes it
-warn "Timeline not found"). See :mod:`tslp_rerun.paths` for the entity layout.
+sent once, with the first policy result, when every arm set is known (each gets its tab). It
+does not name the ``step`` timeline: the viewer picks it by itself, while a blueprint that names
+it makes the web viewer warn "Timeline "step" not found" as it loads. See :mod:`tslp_rerun.paths`
+for the entity layout.
 """
 
 from __future__ import annotations
