@@ -163,7 +163,8 @@ def test_every_whisker_entity_has_one_strip_per_arm(recorded):
     image_set |= {f"world/camera/depth/posterior/{p}" for p in POLICIES}
     marks = {"world/camera/depth/best": 2} | {f"world/camera/depth/posterior_best/{p}": 1 for p in POLICIES}
     for info in summary.arm_sets[:2]:
-        assert info.whiskers == {name: 12 for name in image_set} | marks  # marks: best p and q, final best
+        assert info.whiskers == {name: 12 for name in image_set}
+        assert info.marks == marks  # the best arm by p and by q, and each policy's final choice
     world_set = {"world/arms/prior", "world/arms/truth"} | {f"world/arms/posterior/{p}" for p in POLICIES}
     assert summary.arm_sets[2].whiskers == {name: 12 for name in world_set}
 

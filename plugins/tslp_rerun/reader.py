@@ -56,7 +56,8 @@ class ObjectInfo:
 class ArmSetInfo:
     """What the recording holds about one arm set.
 
-    ``whiskers`` maps each whisker entity (relative to ``arm_sets/<i>``) to its number of strips;
+    ``whiskers`` maps each whisker entity (relative to ``arm_sets/<i>``) to its number of strips
+    (one per arm), ``marks`` each entity marking best arms to its number of strips;
     ``posterior_evaluations`` maps each policy to the number of steps its posterior was logged at
     (bars), ``posterior_whisker_steps`` to the number of steps its whisker colours were.
     """
@@ -69,6 +70,7 @@ class ArmSetInfo:
     camera_pose: np.ndarray | None = None
     depth_shape: tuple[int, int] | None = None
     whiskers: dict[str, int] = field(default_factory=dict)
+    marks: dict[str, int] = field(default_factory=dict)  # strips marking the best arms
     curves: dict[str, Curve] = field(default_factory=dict)
     posterior_evaluations: dict[str, int] = field(default_factory=dict)
     posterior_whisker_steps: dict[str, int] = field(default_factory=dict)
@@ -295,11 +297,14 @@ def _arm_set(data: _Entities, i: int, policies: tuple[str, ...]) -> ArmSetInfo:
     image_format = data.one(paths.depth(i), "DepthImage:format")
     depth_shape = None if image_format is None else (int(image_format["height"]), int(image_format["width"]))
     prefix = info + "/"
-    whiskers = {
+    strips = {
         entity[len(prefix):]: data.count(entity, component)
         for entity in data.paths() if entity.startswith(prefix)
         for component in data.components(entity) if component in _WHISKERS
     }
+    mark_prefixes = (paths.best_arms_2d(i)[len(prefix):], paths.posterior_best_2d(i, "")[len(prefix):])
+    marks = {name: n for name, n in strips.items() if name.startswith(mark_prefixes)}
+    whiskers = {name: n for name, n in strips.items() if name not in marks}
     curves = {p: c for p in policies if (c := _curve(data, paths.policy_curve(i, p))) is not None}
     posterior = {p: n for p in policies if (n := data.rows(paths.policy_posterior(i, p), "BarChart:values", paths.STEP_TIMELINE))}
     colour_steps = {}
@@ -323,6 +328,7 @@ def _arm_set(data: _Entities, i: int, policies: tuple[str, ...]) -> ArmSetInfo:
         camera_pose=camera_pose,
         depth_shape=depth_shape,
         whiskers=whiskers,
+        marks=marks,
         curves=curves,
         posterior_evaluations=posterior,
         posterior_whisker_steps=colour_steps,
