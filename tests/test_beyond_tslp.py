@@ -150,3 +150,15 @@ def test_bad_parameters_are_one_line(reference, message):
     with pytest.raises(InputError) as caught:
         build_policy(reference)
     assert str(caught.value) == message
+
+
+def test_a_policy_that_refuses_the_arms_fails_before_any_other_policy_runs(tmp_path, monkeypatch):
+    import tslp_core.experiment as experiment
+
+    path = tmp_path / "arms.npz"
+    np.savez(path, q=np.full((1, 5), 0.5), p=np.full((1, 5), 0.4))
+    ran = []
+    monkeypatch.setattr(experiment, "run_units", lambda units, *a, **k: ran.append(units))
+    with pytest.raises(InputError, match="tslp-kernel needs the arms' grasp features"):
+        run_experiment(load_arm_file(path), ["tslp-5", "tslp-kernel"], n_runs=2, protocol=PROTOCOL)
+    assert ran == []

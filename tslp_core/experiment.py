@@ -16,14 +16,14 @@ from typing import Any
 import numpy as np
 
 from tslp_core.bandit import EvaluationProtocol, RolloutResult, RolloutUnit, run_units
-from tslp_core.components import resolve
+from tslp_core.components import build_policy, resolve
 from tslp_core.errors import InputError, check_count
 from tslp_core.memory import check_memory, result_bytes, rollout_bytes
 from tslp_core.metrics import ScoreStats, prior_mismatch, score_stats
 from tslp_core.plugins import Registry, get_registry
 from tslp_core.progress import progress_bar
 from tslp_core.seeding import check_seed
-from tslp_core.types import ArmSet, ExperimentInfo, FloatArray
+from tslp_core.types import ArmSet, BanditProblem, ExperimentInfo, FloatArray
 
 PAPER_POLICIES = ("greedy", "ts-uniform", "tslp-5", "tslp-10", "tslp-50", "tslp-100", "oracle")
 """The policies of the paper's Table I, in its order: the default of every command."""
@@ -126,6 +126,17 @@ def check_policies(policies: Sequence[str], registry: Registry) -> tuple[str, ..
     return tuple(policies)
 
 
+def check_policies_accept(policies: Sequence[str], arm_sets: Sequence[ArmSet], registry: Registry) -> None:
+    """Reset each policy on the first arm set before any work, so that a policy refusing the
+    problem (``tslp-kernel`` without grasp features, say) fails before the others have run."""
+    first = arm_sets[0]
+    features = None if first.features is None else np.asarray(first.features, dtype=float)[None]
+    for reference in policies:
+        policy, spec = build_policy(reference, registry)
+        truth = np.asarray(first.truth, dtype=float)[None] if spec.uses_truth else None
+        policy.reset(BanditProblem(prior=np.asarray(first.prior, dtype=float)[None], truth=truth, features=features), 1)
+
+
 def check_experiment_memory(shape: tuple[int, int], n_runs: int, protocol: EvaluationProtocol, n_policies: int,
                             *, workers: int, history: bool) -> None:
     """Refuse before any work an experiment whose arrays would not fit in memory."""
@@ -180,6 +191,7 @@ def run_experiment(
     if not arm_sets:
         raise InputError("no arm sets to run on")
     policies = check_policies(policies, registry)
+    check_policies_accept(policies, arm_sets, registry)
     config = {
         **(config or {}),
         "policies": list(policies),
