@@ -29,6 +29,7 @@ from typing import Any
 import rerun as rr
 from rerun.chunk import RrdReader
 
+from tslp_core.errors import TslpError
 from tslp_rerun.blueprint import build
 from tslp_rerun.reader import read_recording
 from tslp_rerun.recorder import APPLICATION_ID
@@ -115,8 +116,12 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     for tab in args.tabs:
         out = args.out / f"{args.recording.stem}-{tab.replace(' ', '_')}.png"
-        seconds = shoot(args.recording, tab, out, chromium=args.chromium, width=int(width), height=int(height),
-                        min_wait=args.min_wait, max_wait=args.max_wait, web_port=args.web_port, grpc_port=args.grpc_port)
+        try:
+            seconds = shoot(args.recording, tab, out, chromium=args.chromium, width=int(width), height=int(height),
+                            min_wait=args.min_wait, max_wait=args.max_wait, web_port=args.web_port,
+                            grpc_port=args.grpc_port)
+        except TslpError as exc:  # an unknown tab, a file that is no tslp recording
+            raise SystemExit(f"error: {exc}") from None
         print(f"{out}  ({tab!r}, settled after {seconds:.0f} s)")
 
 if __name__ == "__main__":
