@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from tslp_core.bandit import EvaluationProtocol, RolloutResult, RolloutUnit, run_units
-from tslp_core.components import build_policy, resolve
+from tslp_core.components import build_policy
 from tslp_core.errors import InputError, check_count
 from tslp_core.memory import check_memory, result_bytes, rollout_bytes
 from tslp_core.metrics import ScoreStats, prior_mismatch, score_stats
@@ -113,28 +113,28 @@ def experiment_id(command: str, seed: int, config: dict[str, Any]) -> str:
     return hashlib.sha1(blob.encode()).hexdigest()[:12]
 
 
-def check_policies(policies: Sequence[str], registry: Registry) -> tuple[str, ...]:
-    """Validate policy references before any work starts (unknown names list the choices)."""
+def check_policies(policies: Sequence[str], registry: Registry, first: ArmSet | None = None) -> tuple[str, ...]:
+    """Validate policy references before any work starts: unknown names list the choices, a bad
+    parameter fails here rather than in a worker process, and, given the ``first`` arm set, each
+    policy is reset on it, so that one refusing the problem (``tslp-kernel`` without grasp
+    features, say) fails before the others have run."""
     if not policies:
         raise InputError("no policies given; name at least one (see 'tslp plugins')")
     duplicates = sorted({p for p in policies if list(policies).count(p) > 1})
     if duplicates:
         raise InputError(f"policy listed twice: {', '.join(duplicates)}")
     for reference in policies:
-        spec, params = resolve("policy", reference, registry)
-        spec.build(**params)  # a bad parameter fails here, not in a worker process
+        policy, spec = build_policy(reference, registry)
+        if first is not None:
+            policy.reset(_one_run(first, spec.uses_truth), 1)
     return tuple(policies)
 
 
-def check_policies_accept(policies: Sequence[str], arm_sets: Sequence[ArmSet], registry: Registry) -> None:
-    """Reset each policy on the first arm set before any work, so that a policy refusing the
-    problem (``tslp-kernel`` without grasp features, say) fails before the others have run."""
-    first = arm_sets[0]
-    features = None if first.features is None else np.asarray(first.features, dtype=float)[None]
-    for reference in policies:
-        policy, spec = build_policy(reference, registry)
-        truth = np.asarray(first.truth, dtype=float)[None] if spec.uses_truth else None
-        policy.reset(BanditProblem(prior=np.asarray(first.prior, dtype=float)[None], truth=truth, features=features), 1)
+def _one_run(arm_set: ArmSet, uses_truth: bool) -> BanditProblem:
+    """The bandit problem of one run on ``arm_set``, as the engine would pose it."""
+    features = None if arm_set.features is None else np.asarray(arm_set.features, dtype=float)[None]
+    truth = np.asarray(arm_set.truth, dtype=float)[None] if uses_truth else None
+    return BanditProblem(prior=np.asarray(arm_set.prior, dtype=float)[None], truth=truth, features=features)
 
 
 def check_experiment_memory(shape: tuple[int, int], n_runs: int, protocol: EvaluationProtocol, n_policies: int,
@@ -190,8 +190,7 @@ def run_experiment(
     n_runs = check_count("runs", n_runs)
     if not arm_sets:
         raise InputError("no arm sets to run on")
-    policies = check_policies(policies, registry)
-    check_policies_accept(policies, arm_sets, registry)
+    policies = check_policies(policies, registry, arm_sets[0])
     config = {
         **(config or {}),
         "policies": list(policies),

@@ -125,9 +125,10 @@ def _gripper(gripper: str | Gripper, registry: Registry | None) -> Gripper:
 # ---------------------------------------------------------------------------------------------
 
 
-def _problem(uses_truth: bool, seed: int = 0) -> BanditProblem:
+def _problem(uses_truth: bool, seed: int = 0) -> tuple[BanditProblem, np.ndarray]:
     """R runs on K arms, every run with its own prior row (as when the engine batches arm sets),
-    with parallel-jaw grasp features: centres a few millimetres apart, axes in the table plane."""
+    with parallel-jaw grasp features (centres a few millimetres apart, axes in the table plane),
+    and the truth p that rewards are drawn from (in the problem only for ``uses_truth``)."""
     rng = np.random.default_rng(seed)
     prior = rng.uniform(0.05, 0.95, (N_RUNS, N_ARMS))
     truth = rng.uniform(0.0, 1.0, (N_RUNS, N_ARMS))
@@ -137,11 +138,7 @@ def _problem(uses_truth: bool, seed: int = 0) -> BanditProblem:
         np.stack([np.cos(angle), np.sin(angle), np.zeros_like(angle)], axis=2),
         np.full((N_RUNS, N_ARMS, 1), 0.05),
     ], axis=2)
-    return BanditProblem(prior=prior, truth=truth if uses_truth else None, features=features)
-
-
-def _truth(seed: int = 0) -> np.ndarray:
-    return np.random.default_rng(seed).uniform(0.0, 1.0, (N_RUNS, N_ARMS))
+    return BanditProblem(prior=prior, truth=truth if uses_truth else None, features=features), truth
 
 
 def _arms(values: Any, shape: tuple[int, ...], method: str) -> np.ndarray:
@@ -162,10 +159,9 @@ def _posterior(policy: Policy) -> np.ndarray:
     return array.astype(float)
 
 
-def _play(policy: Policy, problem: BanditProblem, seed: int, *, evaluate_with: int | None = None,
-          rewards_of_run0: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+def _play(policy: Policy, problem: BanditProblem, truth: np.ndarray, seed: int, *,
+          evaluate_with: int | None = None) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
     """STEPS learning steps with seeded rewards: (pulls, final posterior means, evaluations)."""
-    truth = problem.truth if problem.truth is not None else _truth()
     policy.reset(problem, N_RUNS)
     learn = np.random.default_rng(seed)
     uniforms = np.random.default_rng([seed, 1]).random((STEPS, N_RUNS))
@@ -176,8 +172,6 @@ def _play(policy: Policy, problem: BanditProblem, seed: int, *, evaluate_with: i
             evaluations.append(_arms(policy.sample_actions(5, evaluation), (N_RUNS, 5), "sample_actions"))
         arms = _arms(policy.select(learn), (N_RUNS,), "select")
         rewards = (uniforms[t] < truth[np.arange(N_RUNS), arms]).astype(float)
-        if rewards_of_run0 is not None:
-            rewards[0] = rewards_of_run0[t]
         policy.update(arms, rewards)
         pulls.append(arms)
     return np.stack(pulls), _posterior(policy), evaluations
@@ -194,7 +188,7 @@ def policy_checks(
     if uses_truth is None:
         uses_truth = bool(isinstance(policy, str)
                           and getattr((registry or get_registry()).get("policy", parse_reference(policy)[0]), "uses_truth", False))
-    problem = _problem(uses_truth)
+    problem, truth = _problem(uses_truth)
 
     protocol = _has_members(make, Policy)
 
@@ -208,22 +202,22 @@ def policy_checks(
         _arms(fresh.sample_actions(1, rng), (N_RUNS, 1), "sample_actions")
 
     def deterministic_under_a_seed() -> None:
-        first, second = _play(make(), problem, 7, evaluate_with=8), _play(make(), problem, 7, evaluate_with=8)
+        first, second = _play(make(), problem, truth, 7, evaluate_with=8), _play(make(), problem, truth, 7, evaluate_with=8)
         if not (np.array_equal(first[0], second[0]) and np.array_equal(first[1], second[1])
                 and all(np.array_equal(a, b) for a, b in zip(first[2], second[2]))):
             _fail("two fresh policies given the same rng seed and rewards chose different arms: draw only from "
                   "the rng passed in, never from global state")
 
     def sample_actions_leaves_state_alone() -> None:
-        quiet, evaluated = _play(make(), problem, 3), _play(make(), problem, 3, evaluate_with=4)
+        quiet, evaluated = _play(make(), problem, truth, 3), _play(make(), problem, truth, 3, evaluate_with=4)
         if not (np.array_equal(quiet[0], evaluated[0]) and np.allclose(quiet[1], evaluated[1])):
             _fail("calling sample_actions between steps changed the arms it later selected or its posterior: "
                   "evaluating must not learn or move any state")
 
     def reset_starts_afresh() -> None:
         reused = make()
-        _play(reused, problem, 5)
-        again, fresh = _play(reused, problem, 5), _play(make(), problem, 5)
+        _play(reused, problem, truth, 5)
+        again, fresh = _play(reused, problem, truth, 5), _play(make(), problem, truth, 5)
         if not (np.array_equal(again[0], fresh[0]) and np.allclose(again[1], fresh[1])):
             _fail("a reset policy behaved differently from a new one: reset must clear every run's state")
 
