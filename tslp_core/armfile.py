@@ -35,21 +35,27 @@ def _declared_shape(data: np.lib.npyio.NpzFile, key: str, path: Path) -> tuple[i
     return shape
 
 
-def _array(data: np.lib.npyio.NpzFile, key: str, path: Path) -> np.ndarray:
-    if key not in data.files:
-        found = ", ".join(data.files) or "nothing"
-        raise InputError(f"{path}: arm file has no array {key!r} (found {found}); it needs 'q' (prior) and 'p' (truth)")
+def _real_array(data: np.lib.npyio.NpzFile, key: str, path: Path, holds: str) -> np.ndarray:
+    """Member ``key`` as read, refused before reading when its header declares too many values,
+    and after when it holds Python objects or no real numbers; ``holds`` says what it should."""
     shape = _declared_shape(data, key, path)
     if int(np.prod(shape, dtype=float)) > MAX_VALUES:
         raise InputError(f"{path}: array {key!r} declares shape {shape}, more than {MAX_VALUES:.0e} values; "
-                         "an arm file holds (n_sets, K) probabilities")
+                         f"an arm file holds {holds}")
     try:
         array = data[key]
     except ValueError as exc:  # an object array would need pickle
         raise InputError(f"{path}: array {key!r} holds Python objects; save plain float arrays") from exc
     if not np.issubdtype(array.dtype, np.number) or np.issubdtype(array.dtype, np.complexfloating):
         raise InputError(f"{path}: array {key!r} has dtype {array.dtype}; save real numbers")
-    array = np.atleast_2d(array.astype(float))
+    return array
+
+
+def _array(data: np.lib.npyio.NpzFile, key: str, path: Path) -> np.ndarray:
+    if key not in data.files:
+        found = ", ".join(data.files) or "nothing"
+        raise InputError(f"{path}: arm file has no array {key!r} (found {found}); it needs 'q' (prior) and 'p' (truth)")
+    array = np.atleast_2d(_real_array(data, key, path, "(n_sets, K) probabilities").astype(float))
     if array.ndim != 2 or array.shape[1] < 2:
         raise InputError(f"{path}: array {key!r} has shape {array.shape}; expected (n_sets, K) with K >= 2")
     bad = ~np.isfinite(array) | (array < 0) | (array > 1)
@@ -93,15 +99,7 @@ def _features(data: np.lib.npyio.NpzFile, path: Path, shape: tuple[int, int]) ->
     """The optional ``features`` array, checked against the arms' (n_sets, K)."""
     if "features" not in data.files:
         return None
-    declared = _declared_shape(data, "features", path)
-    if int(np.prod(declared, dtype=float)) > MAX_VALUES:
-        raise InputError(f"{path}: array 'features' declares shape {declared}, more than {MAX_VALUES:.0e} values")
-    try:
-        array = data["features"]
-    except ValueError as exc:
-        raise InputError(f"{path}: array 'features' holds Python objects; save plain float arrays") from exc
-    if not np.issubdtype(array.dtype, np.number) or np.issubdtype(array.dtype, np.complexfloating):
-        raise InputError(f"{path}: array 'features' has dtype {array.dtype}; save real numbers")
+    array = _real_array(data, "features", path, "(n_sets, K, F) grasp features")
     if array.ndim == 2 and shape[0] == 1:
         array = array[None]
     return check_features(array, shape, str(path))

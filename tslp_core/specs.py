@@ -181,10 +181,14 @@ class OptionSpec:
         if self.type not in (None, bool, int, float, str):
             raise PluginError(f"option {self.name!r}: type must be bool, int, float, str or None, got {self.type!r}")
 
+    @property
+    def value_type(self) -> type | None:
+        """The type values are converted to: ``type``, else the default's (None: anything)."""
+        return self.type or scalar_type(inspect.Parameter.empty, self.default)
+
     def convert(self, value: Any, plugin: str) -> Any:
         """``value`` as this option's type, or a one-line PluginError naming the option."""
-        wanted = self.type or scalar_type(inspect.Parameter.empty, self.default)
-        return _convert(value, wanted, f"plugin option {plugin}.{self.name}")
+        return _convert(value, self.value_type, f"plugin option {plugin}.{self.name}")
 
 
 SPEC_KINDS: dict[str, type[ComponentSpec]] = {

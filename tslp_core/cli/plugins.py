@@ -83,7 +83,7 @@ def plugins(as_json: bool, verbose: bool, show_hooks: bool) -> None:
 
 
 def _option_info(spec: OptionSpec) -> dict:
-    kind = spec.type or (type(spec.default) if spec.default is not None else None)
+    kind = spec.value_type
     return {"name": spec.name, "type": kind.__name__ if kind else "any", "default": spec.default, "help": spec.help}
 
 
